@@ -1,0 +1,1 @@
+"""The ``hexa`` command line: thin modules over the library, one per command."""

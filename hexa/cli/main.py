@@ -1,0 +1,63 @@
+"""Entry point of the ``hexa`` command: dispatches to one module per sub-command.
+
+Each command module exposes ``register(subparsers) -> None`` (adds its parser and sets
+``func``) and a ``run(args) -> int``. User errors (``HexaError``) become one line on stderr
+with exit code 2 for configuration/usage problems, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from hexa import __version__
+from hexa.errors import ConfigError, HexaError, TransportError
+
+COMMANDS = [
+    # module names under hexa.cli, each with register(subparsers)
+    "emulate",
+    "scan",
+]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="hexa", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--version", action="version", version=f"hexa {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"hexa.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"hexa.cli.{name}":
+                continue  # command not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        return 130
+    except (ConfigError, TransportError) as exc:
+        print(f"hexa {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except HexaError as exc:
+        print(f"hexa {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

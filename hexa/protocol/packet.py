@@ -1,0 +1,143 @@
+"""Protocol 1.0 framing: encoding packets, and an incremental parser that resynchronises.
+
+Instruction: ``FF FF ID LEN INST P1..Pn CHK``; status: ``FF FF ID LEN ERR P1..Pn CHK``, with
+``LEN = n + 2`` and ``CHK = ~(ID + LEN + INST/ERR + sum(P)) & 0xFF``. Both share one framing,
+so one parser serves the master (status packets) and the emulator (instruction packets).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hexa.protocol.errors import decode_error
+
+HEADER = b"\xff\xff"
+BROADCAST_ID = 0xFE
+MAX_ID = 0xFD
+OVERHEAD = 6
+"""Bytes of a packet beyond its parameters: two header bytes, ID, LEN, INST/ERR, CHK."""
+MAX_PARAMS = 250
+
+
+def checksum(body: bytes | bytearray) -> int:
+    """Checksum of ``ID LEN INST/ERR P1..Pn``."""
+    return ~sum(body) & 0xFF
+
+
+def _frame(servo_id: int, code: int, params: bytes | bytearray) -> bytes:
+    if not 0 <= servo_id <= 0xFE:
+        raise ValueError(f"servo id {servo_id} outside 0..254")
+    if len(params) > MAX_PARAMS:
+        raise ValueError(f"{len(params)} parameters exceed {MAX_PARAMS}")
+    body = bytes((servo_id, len(params) + 2, code)) + bytes(params)
+    return HEADER + body + bytes((checksum(body),))
+
+
+def encode_instruction(servo_id: int, instruction: int, params: bytes | bytearray = b"") -> bytes:
+    """An instruction packet for ``servo_id`` (``BROADCAST_ID`` for all)."""
+    return _frame(servo_id, instruction, params)
+
+
+def encode_status(servo_id: int, error: int, params: bytes | bytearray = b"") -> bytes:
+    """A status packet, as a servo sends it."""
+    return _frame(servo_id, error, params)
+
+
+def packet_length(n_params: int) -> int:
+    """Bytes on the wire of a packet with ``n_params`` parameters."""
+    return n_params + OVERHEAD
+
+
+@dataclass(frozen=True, slots=True)
+class Packet:
+    """A framed packet: ``code`` is the instruction (requests) or the error byte (status)."""
+
+    servo_id: int
+    code: int
+    params: bytes
+
+    @property
+    def error(self) -> int:
+        return self.code
+
+    @property
+    def error_flags(self) -> list[str]:
+        return decode_error(self.code)
+
+
+StatusPacket = Packet
+
+
+class PacketParser:
+    """Incremental parser: feed bytes in any chunking, take out whole packets.
+
+    After garbage, a corrupted checksum or a truncated packet it drops one byte at a time
+    until the next plausible header, so a good packet behind a bad one is never lost. The
+    buffer never holds more than one maximal packet plus the last chunk fed.
+    """
+
+    __slots__ = ("_buf", "corrupt", "discarded", "max_params")
+
+    def __init__(self, max_params: int = MAX_PARAMS) -> None:
+        self._buf = bytearray()
+        self.max_params = max_params
+        self.corrupt = 0
+        """Framed packets whose checksum or length was wrong."""
+        self.discarded = 0
+        """Bytes thrown away while resynchronising."""
+
+    def __len__(self) -> int:
+        return len(self._buf)
+
+    def clear(self) -> None:
+        self.discarded += len(self._buf)
+        self._buf.clear()
+
+    def feed(self, data: bytes | bytearray | memoryview) -> list[Packet]:
+        """Add ``data``; return every packet completed by it, in order."""
+        self._buf += data
+        out: list[Packet] = []
+        while True:
+            pkt = self._next()
+            if pkt is None:
+                return out
+            out.append(pkt)
+
+    def _drop(self, n: int) -> None:
+        del self._buf[:n]
+        self.discarded += n
+
+    def _next(self) -> Packet | None:
+        buf = self._buf
+        while True:
+            start = buf.find(HEADER)
+            if start < 0:
+                # keep a trailing 0xFF: it may be the first half of a header
+                keep = 1 if buf[-1:] == b"\xff" else 0
+                self._drop(len(buf) - keep)
+                return None
+            if start:
+                self._drop(start)
+            if len(buf) < 4:
+                return None
+            servo_id, length = buf[2], buf[3]
+            if servo_id == 0xFF:
+                self._drop(1)  # FF FF FF: the header starts one byte later
+                continue
+            if length < 2 or length > self.max_params + 2:
+                self.corrupt += 1
+                self._drop(2)
+                continue
+            total = length + 4
+            if len(buf) < total:
+                return None
+            if checksum(buf[2 : total - 1]) != buf[total - 1]:
+                self.corrupt += 1
+                self._drop(1)
+                continue
+            pkt = Packet(servo_id, buf[4], bytes(buf[5 : total - 1]))
+            del buf[:total]
+            return pkt
+
+
+StatusParser = PacketParser
