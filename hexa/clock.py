@@ -1,0 +1,69 @@
+"""The one place hexa reads time: the running event loop's clock.
+
+On hardware the loop is asyncio's own (monotonic wall time). On the twin it is a
+:class:`hexa.sim.virtual_time.VirtualTimeLoop`, whose ``time()`` is simulated time that jumps
+ahead (stepping physics) whenever every task is waiting. Code above the transport therefore calls
+:func:`now` and :func:`sleep_until`, never ``time.time()`` or ``time.perf_counter()``, and runs
+unchanged on both.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from dataclasses import dataclass, field
+
+
+def now() -> float:
+    """Seconds on the running loop's clock (virtual on the twin)."""
+    return asyncio.get_running_loop().time()
+
+
+def is_virtual() -> bool:
+    """True when the running loop keeps virtual (simulated) time."""
+    return bool(getattr(asyncio.get_running_loop(), "virtual_time", False))
+
+
+async def sleep_until(deadline: float) -> None:
+    """Sleep until the loop clock reaches ``deadline`` (returns at once if it has)."""
+    delay = deadline - now()
+    if delay > 0:
+        await asyncio.sleep(delay)
+
+
+def wall() -> float:
+    """Wall-clock seconds, for reporting how long a run took — never for control."""
+    return time.perf_counter()
+
+
+@dataclass(slots=True)
+class Ticker:
+    """Fixed-period deadlines for a control loop, counting overruns instead of drifting.
+
+    ``await ticker.tick()`` sleeps until the next deadline ``start + k * period``. When the
+    work overran a deadline, the schedule restarts from now and the overrun is counted.
+    """
+
+    period: float
+    start: float = field(default=-1.0)
+    overruns: int = 0
+    ticks: int = 0
+    _next: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.period <= 0:
+            raise ValueError(f"period must be positive, got {self.period}")
+
+    async def tick(self) -> float:
+        t = now()
+        if self.start < 0:
+            self.start = t
+            self._next = t
+        self._next += self.period
+        if self._next < t:
+            self.overruns += 1
+            self._next = t
+        else:
+            await sleep_until(self._next)
+        self.ticks += 1
+        return self._next

@@ -1,0 +1,75 @@
+from __future__ import annotations
+
+import asyncio
+import time
+
+from hexa import clock
+from hexa.sim.virtual_time import VirtualTimeLoop, run_virtual
+
+
+def test_sleep_costs_no_wall_time_and_advances_world_in_order() -> None:
+    steps: list[float] = []
+
+    async def main() -> float:
+        assert clock.is_virtual()
+        await asyncio.sleep(3600.0)
+        await asyncio.sleep(0.5)
+        return clock.now()
+
+    t0 = time.perf_counter()
+    assert run_virtual(main(), advance=steps.append) == 3600.5
+    assert time.perf_counter() - t0 < 5.0
+    assert steps == sorted(steps) and steps[-1] == 3600.5
+
+
+def test_concurrent_sleepers_wake_in_virtual_order() -> None:
+    order: list[tuple[str, float]] = []
+
+    async def sleeper(name: str, dt: float) -> None:
+        await asyncio.sleep(dt)
+        order.append((name, clock.now()))
+
+    async def main() -> None:
+        await asyncio.gather(sleeper("b", 0.002), sleeper("a", 0.001), sleeper("c", 0.003))
+
+    run_virtual(main())
+    assert [n for n, _ in order] == ["a", "b", "c"]
+    assert [t for _, t in order] == [0.001, 0.002, 0.003]
+
+
+def test_wait_for_times_out_in_virtual_time() -> None:
+    async def main() -> float:
+        fut: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+        try:
+            await asyncio.wait_for(fut, 0.25)
+        except TimeoutError:
+            return clock.now()
+        raise AssertionError("did not time out")
+
+    assert run_virtual(main()) == 0.25
+
+
+def test_ticker_keeps_period_and_counts_overruns() -> None:
+    async def main() -> tuple[list[float], int]:
+        ticker = clock.Ticker(0.004)
+        stamps = []
+        for i in range(5):
+            await ticker.tick()
+            stamps.append(round(clock.now(), 9))
+            if i == 2:
+                await asyncio.sleep(0.010)  # overrun
+        return stamps, ticker.overruns
+
+    stamps, overruns = run_virtual(main())
+    assert stamps[:3] == [0.004, 0.008, 0.012]
+    assert overruns == 1
+    assert stamps[4] - stamps[3] == 0.004 or abs(stamps[4] - stamps[3] - 0.004) < 1e-9
+
+
+def test_real_file_descriptors_still_work() -> None:
+    async def main() -> int:
+        loop = asyncio.get_running_loop()
+        assert isinstance(loop, VirtualTimeLoop)
+        return await loop.run_in_executor(None, lambda: 7)
+
+    assert run_virtual(main()) == 7
