@@ -1,0 +1,148 @@
+"""Emulated servos daisy-chained on one half-duplex line.
+
+The chain turns instruction bytes into status replies with their return delays. Wire time
+is the caller's business (the loopback transport schedules it on the event loop, the pty
+emulator sleeps it), so the chain itself never reads a clock: every call passes ``now``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Protocol
+
+from hexa.emulator.framing import Frame, InstructionParser
+from hexa.emulator.servo import EmulatedServo
+from hexa.emulator.shaft import KinematicShaft, ShaftModel
+from hexa.protocol.control_table import register_from_baud
+
+BITS_PER_BYTE = 10
+"""8N1: start bit, eight data bits, stop bit."""
+BAUD_TOLERANCE = 0.03
+"""A servo understands the line when its baud rate is within 3 % of the line's."""
+
+
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """A status packet one servo puts on the line ``delay_s`` after the request ended."""
+
+    delay_s: float
+    data: bytes
+    servo_id: int = -1
+    """Who sent it (the id it answered as)."""
+
+
+class ReplyFaults(Protocol):
+    """Fault injection seam: consulted for every reply before it goes on the line.
+
+    Return the reply unchanged, altered (corrupted bytes, longer delay), or ``None`` to drop
+    it. A later issue provides implementations; the chain ships with none (``faults=None``).
+    """
+
+    def on_reply(
+        self, servo: EmulatedServo, frame: Frame, reply: Reply, now: float
+    ) -> Reply | None:
+        """Decide what becomes of ``reply``, the answer of ``servo`` to ``frame``."""
+
+
+class ServoChain:
+    """Servos on one line at ``baudrate``: feed request bytes, get replies."""
+
+    def __init__(self, servos: Iterable[EmulatedServo], baudrate: int = 1_000_000) -> None:
+        self._servos = list(servos)
+        self.baudrate = baudrate
+        self.faults: ReplyFaults | None = None
+        """Consulted per reply when set (see :class:`ReplyFaults`)."""
+        self.parser = InstructionParser()
+
+    @classmethod
+    def kinematic(
+        cls, ids: Iterable[int], baudrate: int = 1_000_000, *, position: int = 512
+    ) -> ServoChain:
+        """AX-12As with ``ids``, all listening at ``baudrate``, moved by one KinematicShaft."""
+        servos = [EmulatedServo(i, position=position) for i in ids]
+        for servo in servos:
+            servo.set("BAUD_RATE", register_from_baud(baudrate))
+        KinematicShaft(servos)
+        return cls(servos, baudrate)
+
+    @property
+    def servos(self) -> list[EmulatedServo]:
+        return list(self._servos)
+
+    @property
+    def ids(self) -> list[int]:
+        """Current ids of the servos on the chain, ascending (ids change with ID writes)."""
+        return sorted(s.id for s in self._servos)
+
+    @property
+    def byte_time_s(self) -> float:
+        """Time one byte occupies the wire at the line's baud rate."""
+        return BITS_PER_BYTE / self.baudrate
+
+    def servo(self, servo_id: int) -> EmulatedServo:
+        """The servo currently answering to ``servo_id``; ``KeyError`` if none."""
+        for s in self._servos:
+            if s.id == servo_id:
+                return s
+        raise KeyError(f"no servo with id {servo_id} on the chain")
+
+    def add(self, servo: EmulatedServo) -> None:
+        """Plug one more servo into the chain."""
+        self._servos.append(servo)
+
+    def listening(self, servo: EmulatedServo) -> bool:
+        """Whether ``servo`` decodes the line (its baud rate matches the line's)."""
+        return abs(servo.baudrate - self.baudrate) <= BAUD_TOLERANCE * self.baudrate
+
+    def receive(self, data: bytes, now: float) -> list[Reply]:
+        """Feed request bytes whose last byte finished arriving at ``now``; return the replies
+        of the frames they complete, each delayed by its servo's Return Delay Time from the
+        end of ``data``."""
+        replies: list[Reply] = []
+        for frame in self.parser.feed(data, now):
+            self._refresh(now)
+            for servo in self._servos:
+                if not self.listening(servo):
+                    continue
+                servo_id = servo.id
+                status = servo.handle(frame, now)
+                if status is None:
+                    continue
+                reply: Reply | None = Reply(servo.return_delay_s, status, servo_id)
+                if self.faults is not None and reply is not None:
+                    reply = self.faults.on_reply(servo, frame, reply, now)
+                if reply is not None:
+                    replies.append(reply)
+        return replies
+
+    def _refresh(self, now: float) -> None:
+        shafts: dict[int, ShaftModel] = {}
+        for servo in self._servos:
+            if servo.shaft is not None:
+                shafts.setdefault(id(servo.shaft), servo.shaft)
+        for shaft in shafts.values():
+            shaft.refresh(now)
+
+
+def parse_ids(spec: str, *, low: int = 0, high: int = 253) -> list[int]:
+    """Ids named by ``spec`` such as ``"1-18,20"``, ascending, without repeats.
+
+    Raises ``ValueError`` naming the bad part (not a number, reversed range, outside
+    ``low..high``, empty).
+    """
+    ids: set[int] = set()
+    for part in spec.split(","):
+        part = part.strip()
+        first, sep, last = part.partition("-")
+        try:
+            a = int(first)
+            b = int(last) if sep else a
+        except ValueError:
+            raise ValueError(f"{part!r} is not an id or a range like 1-18") from None
+        if a > b:
+            raise ValueError(f"{part!r}: range runs backwards")
+        if a < low or b > high:
+            raise ValueError(f"{part!r}: ids must lie in {low}..{high}")
+        ids.update(range(a, b + 1))
+    return sorted(ids)
