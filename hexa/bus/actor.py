@@ -1,0 +1,430 @@
+"""The bus actor: one task owns the transport and runs transactions strictly one at a time.
+
+Any number of coroutines call :meth:`Bus.transact` (or the operations built on it); each
+call appends a transaction to a queue and awaits its own future. The actor task takes
+transactions in order: reset input → write → [skip echo] → parse until the reply or the
+deadline → retry or resolve. The line is half duplex, so nothing else is ever on it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import weakref
+from collections import deque
+from collections.abc import Mapping
+
+from hexa.bus.client import BusOperations
+from hexa.bus.retry import RetryPolicy
+from hexa.bus.settings import ServoSettings
+from hexa.bus.stats import BusStats, StatsRecorder
+from hexa.bus.timing import DEFAULT_RETURN_DELAY_S, Timing, wire_time
+from hexa.errors import BusClosed, BusTimeout, CorruptReply, TransportError
+from hexa.protocol.control_table import AX12A, ControlTable
+from hexa.protocol.packet import OVERHEAD, PacketParser, StatusPacket
+from hexa.transports.base import Transport
+
+log = logging.getLogger(__name__)
+
+_OK, _TIMEOUT, _CORRUPT = 0, 1, 2
+_OWNED: weakref.WeakSet[Transport] = weakref.WeakSet()
+
+
+class _Transaction:
+    __slots__ = ("future", "optional", "packet", "reply_id", "reply_params", "retry", "timeout")
+
+    def __init__(
+        self,
+        future: asyncio.Future[StatusPacket | None],
+        packet: bytes,
+        reply_id: int | None,
+        reply_params: int,
+        retry: RetryPolicy | None,
+        timeout: float | None,
+        optional: bool,
+    ) -> None:
+        self.future = future
+        self.packet = packet
+        self.reply_id = reply_id
+        self.reply_params = reply_params
+        self.retry = retry
+        self.timeout = timeout
+        self.optional = optional
+
+
+class TransportGuard:
+    """The bus's handle on its transport: wire operations refuse every task but the actor."""
+
+    __slots__ = ("_owner", "transport")
+
+    def __init__(self, transport: Transport) -> None:
+        self.transport = transport
+        self._owner: asyncio.Task[None] | None = None
+
+    def _check(self) -> None:
+        if asyncio.current_task() is not self._owner:
+            raise RuntimeError(
+                f"{self.transport.port}: the transport belongs to its bus actor; "
+                "submit transactions to the Bus instead"
+            )
+
+    def write(self, data: bytes) -> None:
+        self._check()
+        self.transport.write(data)
+
+    async def read(self, deadline: float) -> bytes:
+        self._check()
+        return await self.transport.read(deadline)
+
+    def reset_input(self) -> None:
+        self._check()
+        self.transport.reset_input()
+
+
+class Bus(BusOperations):
+    """An asyncio Dynamixel Protocol 1.0 master over one :class:`Transport`.
+
+    Use as ``async with Bus(transport) as bus:`` (or ``await bus.start()`` …
+    ``await bus.aclose()``). Per-servo settings: ``return_delays`` (seconds) and
+    ``status_return_levels`` override the defaults ``return_delay_s`` and
+    ``status_return_level``. ``echo=None`` follows ``transport.echo``. With
+    ``manage_transport`` the bus opens the transport on start and closes it on close.
+    """
+
+    def __init__(
+        self,
+        transport: Transport,
+        *,
+        retry: RetryPolicy | None = None,
+        timing: Timing | None = None,
+        return_delay_s: float = DEFAULT_RETURN_DELAY_S,
+        return_delays: Mapping[int, float] | None = None,
+        status_return_level: int = 2,
+        status_return_levels: Mapping[int, int] | None = None,
+        echo: bool | None = None,
+        raise_on_error: bool = False,
+        control_table: ControlTable = AX12A,
+        manage_transport: bool = True,
+    ) -> None:
+        self._transport = transport
+        self._guard = TransportGuard(transport)
+        self.retry = retry or RetryPolicy()
+        self.timing = timing or Timing()
+        self.echo = transport.echo if echo is None else echo
+        self.raise_on_error = raise_on_error
+        self.control_table = control_table
+        self.manage_transport = manage_transport
+        self.settings = ServoSettings(
+            return_delay_s, status_return_level, return_delays, status_return_levels
+        )
+        self._last_error: dict[int, int] = {}
+        self._queue: deque[_Transaction] = deque()
+        self._parser = PacketParser()
+        self._rec = StatsRecorder()
+        self._wakeup: asyncio.Future[None] | None = None
+        self._task: asyncio.Task[None] | None = None
+        self._current: _Transaction | None = None
+        self._closing = False
+        self._failure: BaseException | None = None
+
+    # -- configuration --------------------------------------------------------------------
+
+    @property
+    def port(self) -> str:
+        return self._transport.port
+
+    @property
+    def baudrate(self) -> int:
+        return self._transport.baudrate
+
+    @property
+    def transport(self) -> TransportGuard:
+        """The guarded transport (its wire operations work only inside the actor)."""
+        return self._guard
+
+    def return_delay(self, servo_id: int) -> float:
+        """Seconds ``servo_id`` waits before answering (its Return Delay Time)."""
+        return self.settings.return_delay(servo_id)
+
+    def set_return_delay(self, servo_id: int, seconds: float) -> None:
+        """Set one servo's return delay; ``BROADCAST_ID`` sets it for all (clears overrides)."""
+        self.settings.set_return_delay(servo_id, seconds)
+
+    def status_return_level(self, servo_id: int) -> int:
+        """The Status Return Level the bus assumes for ``servo_id`` (0, 1 or 2)."""
+        return self.settings.status_return_level(servo_id)
+
+    def set_status_return_level(self, servo_id: int, level: int) -> None:
+        """Set one servo's Status Return Level; ``BROADCAST_ID`` sets it for all."""
+        self.settings.set_status_return_level(servo_id, level)
+
+    def _forget(self, servo_id: int) -> None:
+        self.settings.forget(servo_id)
+
+    def _rename(self, old_id: int, new_id: int) -> None:
+        self.settings.rename(old_id, new_id)
+
+    def last_error(self, servo_id: int) -> int:
+        """The error byte of the last status packet from ``servo_id`` (0 if none yet)."""
+        return self._last_error.get(servo_id, 0)
+
+    def timeout_for(self, request_len: int, reply_id: int, reply_params: int) -> float:
+        """The reply timeout of a request of ``request_len`` bytes answered by ``reply_id``.
+
+        A transport's ``latency_s`` (USB adapter latency timer) is added twice, as the
+        request and the reply may each wait for it.
+        """
+        latency = float(getattr(self._transport, "latency_s", 0.0))
+        return 2 * latency + self.timing.reply_timeout(
+            request_len, reply_params + OVERHEAD, self._transport.baudrate,
+            self.return_delay(reply_id),
+        )
+
+    @property
+    def stats(self) -> BusStats:
+        """A snapshot of the counters and the latency histogram."""
+        return self._rec.snapshot()
+
+    def reset_stats(self) -> None:
+        self._rec = StatsRecorder()
+
+    @property
+    def closed(self) -> bool:
+        return self._closing or self._failure is not None
+
+    # -- lifecycle ------------------------------------------------------------------------
+
+    async def start(self) -> None:
+        """Open the transport (if managed) and start the actor task."""
+        if self._task is not None or self._closing:
+            raise RuntimeError(f"{self.port}: a Bus can be started once")
+        if self._transport in _OWNED:
+            raise RuntimeError(f"{self.port}: the transport already belongs to another Bus")
+        if self.manage_transport:
+            await self._transport.open()
+        _OWNED.add(self._transport)
+        loop = asyncio.get_running_loop()
+        self._task = loop.create_task(self._run(), name=f"hexa-bus {self.port}")
+        self._guard._owner = self._task
+        self._task.add_done_callback(self._actor_done)
+
+    async def aclose(self) -> None:
+        """Stop taking transactions, let the one on the wire finish, fail the queued ones
+        with :class:`BusClosed`, then close the transport (if managed). Idempotent."""
+        self._closing = True
+        self._fail_queued(BusClosed("bus closed", port=self.port))
+        self._wake()
+        task = self._task
+        try:
+            if task is not None and not task.done():
+                try:
+                    await asyncio.wait({task})
+                except asyncio.CancelledError:
+                    task.cancel()
+                    raise
+        finally:
+            _OWNED.discard(self._transport)
+            if self.manage_transport and task is not None:
+                await self._transport.close()
+
+    async def __aenter__(self) -> Bus:
+        await self.start()
+        return self
+
+    async def __aexit__(self, exc_type: object, exc: BaseException | None, tb: object) -> None:
+        if exc is None:
+            await self.aclose()
+            return
+        try:
+            await self.aclose()
+        except Exception:  # the caller's exception wins
+            log.warning("error while closing bus on %s", self.port, exc_info=True)
+
+    # -- submitting -----------------------------------------------------------------------
+
+    async def transact(
+        self,
+        packet: bytes,
+        reply_id: int | None,
+        reply_params: int,
+        *,
+        retry: RetryPolicy | None = None,
+        timeout: float | None = None,
+        optional: bool = False,
+    ) -> StatusPacket | None:
+        """Send ``packet``; with ``reply_id`` wait for that servo's status packet carrying
+        ``reply_params`` parameters, else only for the request's wire time.
+
+        ``timeout`` overrides the computed reply timeout, ``retry`` the bus's policy; with
+        ``optional`` a missing reply returns ``None`` instead of raising. Raises
+        :class:`BusTimeout`, :class:`CorruptReply`, :class:`BusClosed` or the transport's
+        :class:`TransportError`.
+        """
+        if self._task is None or self._closing or self._failure is not None:
+            raise self._refusal()
+        future: asyncio.Future[StatusPacket | None] = self._task.get_loop().create_future()
+        self._queue.append(
+            _Transaction(future, packet, reply_id, reply_params, retry, timeout, optional)
+        )
+        self._wake()
+        return await future
+
+    def _refusal(self) -> BusClosed:
+        if self._failure is not None:
+            exc = BusClosed(f"bus stopped: {self._failure}", port=self.port)
+            exc.__cause__ = self._failure
+            return exc
+        if self._task is None and not self._closing:
+            return BusClosed("bus not started (use `async with Bus(...)`)", port=self.port)
+        return BusClosed("bus closed", port=self.port)
+
+    def _wake(self) -> None:
+        if self._wakeup is not None and not self._wakeup.done():
+            self._wakeup.set_result(None)
+
+    def _fail_queued(self, exc: BaseException) -> None:
+        while self._queue:
+            future = self._queue.popleft().future
+            if not future.done():
+                future.set_exception(exc)
+
+    def _actor_done(self, task: asyncio.Task[None]) -> None:
+        crash = None if task.cancelled() else task.exception()
+        if crash is not None and self._failure is None:
+            log.error("bus actor on %s crashed", self.port, exc_info=crash)
+            self._failure = crash
+        exc = self._refusal()
+        if self._current is not None and not self._current.future.done():
+            self._current.future.set_exception(exc)
+        self._fail_queued(exc)
+
+    # -- the actor ------------------------------------------------------------------------
+
+    async def _run(self) -> None:
+        queue = self._queue
+        loop = asyncio.get_running_loop()
+        while True:
+            if not queue:
+                if self._closing:
+                    return
+                self._wakeup = loop.create_future()
+                await self._wakeup
+                self._wakeup = None
+                continue
+            txn = queue.popleft()
+            future = txn.future
+            if future.done():  # cancelled by its caller before it reached the wire
+                continue
+            self._current = txn
+            try:
+                result = await self._execute(txn, loop)
+            except TransportError as exc:
+                self._failure = exc
+                log.error("transport %s failed: %s", self.port, exc)
+                if not future.done():
+                    future.set_exception(exc)
+                self._current = None
+                self._fail_queued(exc)
+                return
+            except Exception as exc:
+                if not future.done():
+                    future.set_exception(exc)
+            else:
+                if not future.done():
+                    future.set_result(result)
+            self._current = None
+
+    async def _execute(
+        self, txn: _Transaction, loop: asyncio.AbstractEventLoop
+    ) -> StatusPacket | None:
+        rec = self._rec
+        rec.transactions += 1
+        retry = txn.retry or self.retry
+        reply_id = txn.reply_id
+        timeout = 0.0
+        if reply_id is not None:
+            timeout = txn.timeout or self.timeout_for(len(txn.packet), reply_id, txn.reply_params)
+        t0 = loop.time()
+        attempts = 0
+        only_corrupt = True
+        while True:
+            attempts += 1
+            outcome, status = await self._attempt(txn, timeout, loop)
+            if outcome == _OK:
+                rec.latency.add(loop.time() - t0)
+                if status is not None:
+                    self._last_error[status.servo_id] = status.code
+                    if status.code:
+                        rec.servo_errors += 1
+                        log.debug("servo %d error %s", status.servo_id, status.error_flags)
+                return status
+            if outcome == _TIMEOUT:
+                if txn.optional:
+                    return None
+                rec.timeouts += 1
+                only_corrupt = False
+            else:
+                rec.corrupt += 1
+            if not retry.should_retry("timeout" if outcome == _TIMEOUT else "corrupt", attempts):
+                break
+            rec.retries += 1
+        rec.failures += 1
+        assert reply_id is not None
+        if only_corrupt:
+            raise CorruptReply(reply_id, attempts)
+        raise BusTimeout(reply_id, timeout, attempts)
+
+    async def _attempt(
+        self, txn: _Transaction, timeout: float, loop: asyncio.AbstractEventLoop
+    ) -> tuple[int, StatusPacket | None]:
+        guard, parser, rec = self._guard, self._parser, self._rec
+        packet = txn.packet
+        guard.reset_input()
+        parser.clear()
+        guard.write(packet)
+        start = loop.time()
+        rec.bytes_tx += len(packet)
+        echo_left = len(packet) if self.echo else 0
+        if txn.reply_id is None:
+            await self._wait_wire(start + wire_time(len(packet), self.baudrate), echo_left, loop)
+            return _OK, None
+        deadline = start + timeout
+        corrupt_before = parser.corrupt
+        bad_length = False
+        while True:
+            data = await guard.read(deadline)
+            if not data:
+                if loop.time() < deadline:
+                    continue
+                corrupt = bad_length or parser.corrupt != corrupt_before
+                return (_CORRUPT if corrupt else _TIMEOUT), None
+            rec.bytes_rx += len(data)
+            if echo_left:
+                skip = min(echo_left, len(data))
+                echo_left -= skip
+                if skip == len(data):
+                    continue
+                data = data[skip:]
+            for status in parser.feed(data):
+                if status.servo_id != txn.reply_id:
+                    rec.wrong_id += 1
+                elif len(status.params) != txn.reply_params:
+                    bad_length = True
+                else:
+                    return _OK, status
+
+    async def _wait_wire(
+        self, until: float, echo_left: int, loop: asyncio.AbstractEventLoop
+    ) -> None:
+        """Let a request with no reply clear the line (and swallow its echo)."""
+        if echo_left:
+            deadline = until + self.timing.margin_s
+            while echo_left > 0:
+                data = await self._guard.read(deadline)
+                if not data and loop.time() >= deadline:
+                    break
+                self._rec.bytes_rx += len(data)
+                echo_left -= len(data)
+        delay = until - loop.time()
+        if delay > 0:
+            await asyncio.sleep(delay)

@@ -1,0 +1,274 @@
+"""Servo operations on top of ``transact``: ping, read, write, REG WRITE/ACTION, SYNC WRITE.
+
+They build the instruction packet, decide from each servo's Status Return Level whether a
+reply comes back, and decode the reply. Error bits are never dropped: they stay on the
+returned status packet, in :meth:`Bus.last_error` and ``stats.servo_errors``, and raise
+:class:`~hexa.errors.ServoError` when ``raise_on_error`` is set.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Mapping
+
+from hexa.bus.retry import RetryPolicy
+from hexa.bus.timing import return_delay_from_register
+from hexa.errors import ConfigError, ServoError
+from hexa.protocol.control_table import ControlTable, Register
+from hexa.protocol.instructions import Instruction
+from hexa.protocol.packet import BROADCAST_ID, MAX_ID, MAX_PARAMS, StatusPacket, encode_instruction
+
+
+def raise_for_error(status: StatusPacket) -> StatusPacket:
+    """Return ``status``, or raise :class:`ServoError` naming its flags if any error bit is set."""
+    if status.error:
+        raise ServoError(status.servo_id, status.error_flags)
+    return status
+
+
+def _check_id(servo_id: int, *, broadcast: bool) -> None:
+    if broadcast and servo_id == BROADCAST_ID:
+        return
+    if not 0 <= servo_id <= MAX_ID:
+        allowed = f"0..{MAX_ID}" + (f" or {BROADCAST_ID} (broadcast)" if broadcast else "")
+        raise ValueError(f"servo id {servo_id} outside {allowed}")
+
+
+class BusOperations(abc.ABC):
+    """The servo-level operations of :class:`hexa.bus.Bus`."""
+
+    control_table: ControlTable
+    raise_on_error: bool
+
+    @abc.abstractmethod
+    async def transact(
+        self,
+        packet: bytes,
+        reply_id: int | None,
+        reply_params: int,
+        *,
+        retry: RetryPolicy | None = None,
+        timeout: float | None = None,
+        optional: bool = False,
+    ) -> StatusPacket | None: ...
+
+    @abc.abstractmethod
+    def status_return_level(self, servo_id: int) -> int: ...
+
+    @abc.abstractmethod
+    def set_status_return_level(self, servo_id: int, level: int) -> None: ...
+
+    @abc.abstractmethod
+    def set_return_delay(self, servo_id: int, seconds: float) -> None: ...
+
+    @abc.abstractmethod
+    def _forget(self, servo_id: int) -> None:
+        """Drop per-servo settings of ``servo_id`` (after a factory reset)."""
+
+    @abc.abstractmethod
+    def _rename(self, old_id: int, new_id: int) -> None:
+        """Move per-servo settings of ``old_id`` to ``new_id`` (after writing ID)."""
+
+    # -- helpers --------------------------------------------------------------------------
+
+    def register(self, register: Register | str) -> Register:
+        """The :class:`Register` named ``register`` (case-insensitive), or ``register`` itself."""
+        if isinstance(register, Register):
+            return register
+        try:
+            return self.control_table[register.upper()]
+        except KeyError:
+            name = self.control_table.name
+            raise ValueError(f"unknown register {register!r} of {name}") from None
+
+    def replies(self, servo_id: int, instruction: Instruction) -> bool:
+        """Whether ``servo_id`` answers ``instruction`` at its Status Return Level."""
+        if servo_id == BROADCAST_ID:
+            return False
+        level = self.status_return_level(servo_id)
+        if instruction is Instruction.PING or level >= 2:
+            return True
+        return level == 1 and instruction is Instruction.READ
+
+    def _checked(self, status: StatusPacket, raise_on_error: bool | None) -> StatusPacket:
+        if self.raise_on_error if raise_on_error is None else raise_on_error:
+            raise_for_error(status)
+        return status
+
+    def _writable(self, register: Register | str, value: int) -> tuple[Register, bytes]:
+        reg = self.register(register)
+        if not reg.writable:
+            raise ValueError(f"{reg.name} is read-only")
+        reg.check(value)
+        return reg, value.to_bytes(reg.size, "little")
+
+    def _note_write(self, servo_id: int, reg: Register, value: int) -> None:
+        if reg.name == "STATUS_RETURN_LEVEL":
+            self.set_status_return_level(servo_id, value)
+        elif reg.name == "RETURN_DELAY_TIME":
+            self.set_return_delay(servo_id, return_delay_from_register(value))
+
+    # -- operations -----------------------------------------------------------------------
+
+    async def ping(self, servo_id: int, *, raise_on_error: bool | None = None) -> StatusPacket:
+        """PING ``servo_id``; its status packet (it answers at every Status Return Level).
+
+        Raises :class:`~hexa.errors.BusTimeout` when nobody answers.
+        """
+        _check_id(servo_id, broadcast=False)
+        status = await self.transact(encode_instruction(servo_id, Instruction.PING), servo_id, 0)
+        assert status is not None
+        return self._checked(status, raise_on_error)
+
+    async def read_bytes(
+        self, servo_id: int, address: int, count: int, *, raise_on_error: bool | None = None
+    ) -> bytes:
+        """``count`` bytes of the control table from ``address``.
+
+        Raises :class:`ConfigError` if the servo's Status Return Level is 0 (no READ reply).
+        """
+        _check_id(servo_id, broadcast=False)
+        if not (0 <= address <= 0xFF and 1 <= count <= MAX_PARAMS and address + count <= 0x100):
+            raise ValueError(f"read of {count} bytes at address {address} is out of range")
+        if not self.replies(servo_id, Instruction.READ):
+            raise ConfigError(
+                f"servo {servo_id}: Status Return Level 0 returns nothing to READ",
+                field="status_return_level",
+            )
+        packet = encode_instruction(servo_id, Instruction.READ, bytes((address, count)))
+        status = await self.transact(packet, servo_id, count)
+        assert status is not None
+        return self._checked(status, raise_on_error).params
+
+    async def read(
+        self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None
+    ) -> int:
+        """The value of ``register`` (decoded little-endian by its size)."""
+        reg = self.register(register)
+        data = await self.read_bytes(servo_id, reg.address, reg.size, raise_on_error=raise_on_error)
+        return int.from_bytes(data, "little")
+
+    async def _write_like(
+        self,
+        instruction: Instruction,
+        servo_id: int,
+        address: int,
+        data: bytes,
+        raise_on_error: bool | None,
+        reply_id: int | None = None,
+        optional: bool = False,
+    ) -> StatusPacket | None:
+        _check_id(servo_id, broadcast=True)
+        if not data or address + len(data) > 0x100:
+            raise ValueError(f"write of {len(data)} bytes at address {address} is out of range")
+        if reply_id is None and self.replies(servo_id, instruction):
+            reply_id = servo_id
+        packet = encode_instruction(servo_id, instruction, bytes((address,)) + data)
+        status = await self.transact(packet, reply_id, 0, optional=optional)
+        return None if status is None else self._checked(status, raise_on_error)
+
+    async def write_bytes(
+        self, servo_id: int, address: int, data: bytes, *, raise_on_error: bool | None = None
+    ) -> StatusPacket | None:
+        """WRITE raw ``data`` at ``address``; the status packet, or ``None`` when none comes."""
+        return await self._write_like(Instruction.WRITE, servo_id, address, data, raise_on_error)
+
+    async def write(
+        self,
+        servo_id: int,
+        register: Register | str,
+        value: int,
+        *,
+        raise_on_error: bool | None = None,
+    ) -> StatusPacket | None:
+        """WRITE ``value`` to ``register`` (``BROADCAST_ID`` for all servos).
+
+        Returns the status packet, or ``None`` for a broadcast or below Status Return
+        Level 2. Writing STATUS_RETURN_LEVEL, RETURN_DELAY_TIME or ID also updates the
+        bus's per-servo settings. Raises ``ValueError`` for a read-only register or a value
+        out of range.
+        """
+        reg, data = self._writable(register, value)
+        reply_id: int | None = None
+        optional = False
+        unicast = servo_id != BROADCAST_ID
+        if unicast and reg.name == "STATUS_RETURN_LEVEL":
+            old = self.status_return_level(servo_id)
+            # the servo may apply the new level before or after answering: accept both
+            reply_id = servo_id if max(old, value) >= 2 else None
+            optional = min(old, value) < 2
+        elif unicast and reg.name == "ID":
+            optional = True  # answered from the old id, though some firmware may differ
+        status = await self._write_like(
+            Instruction.WRITE, servo_id, reg.address, data, raise_on_error, reply_id, optional
+        )
+        if reg.name == "ID" and unicast:
+            self._rename(servo_id, value)
+        self._note_write(servo_id, reg, value)
+        return status
+
+    async def reg_write(
+        self,
+        servo_id: int,
+        register: Register | str,
+        value: int,
+        *,
+        raise_on_error: bool | None = None,
+    ) -> StatusPacket | None:
+        """REG WRITE: stage ``value`` for ``register``, applied by the next :meth:`action`."""
+        reg, data = self._writable(register, value)
+        return await self._write_like(
+            Instruction.REG_WRITE, servo_id, reg.address, data, raise_on_error
+        )
+
+    async def action(
+        self, servo_id: int = BROADCAST_ID, *, raise_on_error: bool | None = None
+    ) -> StatusPacket | None:
+        """ACTION: apply the staged REG WRITEs (broadcast by default, so no reply)."""
+        _check_id(servo_id, broadcast=True)
+        reply_id = servo_id if self.replies(servo_id, Instruction.ACTION) else None
+        status = await self.transact(
+            encode_instruction(servo_id, Instruction.ACTION), reply_id, 0
+        )
+        return None if status is None else self._checked(status, raise_on_error)
+
+    async def factory_reset(
+        self, servo_id: int, *, raise_on_error: bool | None = None
+    ) -> StatusPacket | None:
+        """FACTORY RESET (EEPROM too: ID 1, 1 Mbps); the reply comes from the old ID."""
+        _check_id(servo_id, broadcast=True)
+        reply_id = servo_id if self.replies(servo_id, Instruction.FACTORY_RESET) else None
+        status = await self.transact(
+            encode_instruction(servo_id, Instruction.FACTORY_RESET), reply_id, 0
+        )
+        self._forget(servo_id)
+        return None if status is None else self._checked(status, raise_on_error)
+
+    async def sync_write_bytes(self, address: int, data: Mapping[int, bytes]) -> None:
+        """SYNC WRITE: the same-length ``data[id]`` at ``address`` of every servo, no reply."""
+        if not data:
+            return
+        sizes = {len(d) for d in data.values()}
+        if len(sizes) != 1 or 0 in sizes:
+            raise ValueError("SYNC WRITE needs one non-empty data length for every servo")
+        size = sizes.pop()
+        params = bytearray((address, size))
+        for servo_id, chunk in data.items():
+            _check_id(servo_id, broadcast=False)
+            params.append(servo_id)
+            params += chunk
+        if len(params) > MAX_PARAMS:
+            raise ValueError(f"SYNC WRITE of {len(data)} servos exceeds {MAX_PARAMS} parameters")
+        packet = encode_instruction(BROADCAST_ID, Instruction.SYNC_WRITE, params)
+        await self.transact(packet, None, 0)
+
+    async def sync_write(self, register: Register | str, values: Mapping[int, int]) -> None:
+        """SYNC WRITE ``values[id]`` to ``register`` of each servo in one broadcast packet."""
+        reg = self.register(register)
+        encoded = {sid: self._writable(reg, v)[1] for sid, v in values.items()}
+        await self.sync_write_bytes(reg.address, encoded)
+        for servo_id, value in values.items():
+            self._note_write(servo_id, reg, value)
+
+
+__all__ = ["BusOperations", "raise_for_error"]
