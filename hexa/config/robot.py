@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 TICK_RAD = math.radians(300.0 / 1023.0)
 CENTER_TICK = 512
+TIBIA_OFFSET = 307  # ticks: 90 deg at 300/1023 deg per tick
 
 
 class _Model(BaseModel):
@@ -93,7 +94,9 @@ class StanceDescription(_Model):
 
 
 def _leg(name: str, x: float, y: float, yaw: float, first_id: int, side: int) -> LegDescription:
-    # Mirrored mounting: the right side's femur and tibia servos turn the other way.
+    # Mirrored mounting: the right side's femur and tibia servos turn the other way. The tibia
+    # horn is mounted so that tick 512 has the tibia folded 90 deg down from the femur (offset
+    # 307 ticks), leaving fold range on both sides of the stance (about -119 deg).
     d: Literal[1, -1] = 1 if side > 0 else -1
     return LegDescription(
         name=name,
@@ -101,7 +104,9 @@ def _leg(name: str, x: float, y: float, yaw: float, first_id: int, side: int) ->
         mount_yaw_deg=yaw,
         coxa=JointServo(id=first_id, min_tick=200, max_tick=824),
         femur=JointServo(id=first_id + 1, direction=d, min_tick=100, max_tick=923),
-        tibia=JointServo(id=first_id + 2, direction=d, min_tick=100, max_tick=923),
+        tibia=JointServo(
+            id=first_id + 2, offset=d * TIBIA_OFFSET, direction=d, min_tick=100, max_tick=923
+        ),
     )
 
 
@@ -138,7 +143,9 @@ class RobotDescription(_Model):
             for joint, servo in zip(("coxa", "femur", "tibia"), leg.servos, strict=True):
                 where = f"{leg.name}.{joint}"
                 if servo.id in seen:
-                    raise ValueError(f"servo id {servo.id} used by both {seen[servo.id]} and {where}")
+                    raise ValueError(
+                        f"servo id {servo.id} used by both {seen[servo.id]} and {where}"
+                    )
                 seen[servo.id] = where
         return self
 

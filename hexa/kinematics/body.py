@@ -1,0 +1,155 @@
+"""Body pose ↔ foot targets for the whole robot, and the stance pose.
+
+The *world* (ground) frame has z up with the ground at z = 0 on flat terrain. A trunk pose
+``BodyPose(x, y, z, roll, pitch, yaw)`` places the trunk frame in the world: a trunk-frame point
+``p`` sits at ``R p + (x, y, z)`` with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (angles in radians).
+Given where the feet are in the world and where the trunk should be, :class:`BodyKinematics`
+gives every leg's joint angles or set points; it also gives the stance pose of the robot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from hexa.config.robot import RobotDescription
+from hexa.errors import KinematicsError
+from hexa.kinematics.leg import JointAngles, LegKinematics, Vec3
+
+Matrix3 = tuple[Vec3, Vec3, Vec3]
+
+
+@dataclass(frozen=True, slots=True)
+class BodyPose:
+    """The trunk's pose in the world frame: position [m] and roll/pitch/yaw [rad]."""
+
+    x: float = 0.0
+    y: float = 0.0
+    z: float = 0.0
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+
+    def rotation(self) -> Matrix3:
+        """The rotation matrix Rz(yaw) Ry(pitch) Rx(roll), rows first."""
+        cr, sr = math.cos(self.roll), math.sin(self.roll)
+        cp, sp = math.cos(self.pitch), math.sin(self.pitch)
+        cy, sy = math.cos(self.yaw), math.sin(self.yaw)
+        return (
+            (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+            (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+            (-sp, cp * sr, cp * cr),
+        )
+
+    def to_world(self, p: Vec3) -> Vec3:
+        """A trunk-frame point in the world frame."""
+        r = self.rotation()
+        return (
+            r[0][0] * p[0] + r[0][1] * p[1] + r[0][2] * p[2] + self.x,
+            r[1][0] * p[0] + r[1][1] * p[1] + r[1][2] * p[2] + self.y,
+            r[2][0] * p[0] + r[2][1] * p[1] + r[2][2] * p[2] + self.z,
+        )
+
+    def to_trunk(self, w: Vec3) -> Vec3:
+        """A world-frame point in the trunk frame."""
+        r = self.rotation()
+        d = (w[0] - self.x, w[1] - self.y, w[2] - self.z)
+        return (
+            r[0][0] * d[0] + r[1][0] * d[1] + r[2][0] * d[2],
+            r[0][1] * d[0] + r[1][1] * d[1] + r[2][1] * d[2],
+            r[0][2] * d[0] + r[1][2] * d[1] + r[2][2] * d[2],
+        )
+
+    def as_tuple(self) -> tuple[float, float, float, float, float, float]:
+        return (self.x, self.y, self.z, self.roll, self.pitch, self.yaw)
+
+
+class BodyKinematics:
+    """Kinematics of every leg of a robot, keyed by leg name in the description's order."""
+
+    def __init__(self, robot: RobotDescription) -> None:
+        self.robot = robot
+        self.legs: dict[str, LegKinematics] = {
+            leg.name: LegKinematics(leg, robot.links) for leg in robot.legs
+        }
+
+    def leg(self, name: str) -> LegKinematics:
+        try:
+            return self.legs[name]
+        except KeyError:
+            raise KinematicsError(
+                f"unknown leg {name!r}; legs are {', '.join(self.legs)}"
+            ) from None
+
+    # -- stance -----------------------------------------------------------------------------
+
+    def stance_feet(self) -> dict[str, Vec3]:
+        """Stance foot positions in the trunk frame: ``stance.radius`` out from each mount
+        along its yaw, ``stance.height`` below the mount."""
+        st = self.robot.stance
+        feet: dict[str, Vec3] = {}
+        for leg in self.robot.legs:
+            yaw = math.radians(leg.mount_yaw_deg)
+            mx, my, mz = leg.mount
+            feet[leg.name] = (
+                mx + st.radius * math.cos(yaw),
+                my + st.radius * math.sin(yaw),
+                mz - st.height,
+            )
+        return feet
+
+    def stance_pose(self) -> BodyPose:
+        """The trunk pose standing on flat ground at the origin: level, ``stance.height`` up."""
+        return BodyPose(z=self.robot.stance.height)
+
+    def stance_angles(self) -> dict[str, JointAngles]:
+        """Joint angles of every leg in the stance pose."""
+        return {name: self.legs[name].ik(p) for name, p in self.stance_feet().items()}
+
+    def stance_ticks(self) -> dict[int, int]:
+        """Set points (ticks per servo id) of the stance pose; raises KinematicsError if the
+        stance is out of reach or outside a joint's tick range."""
+        return self.set_points_trunk(self.stance_feet())
+
+    # -- pose ↔ feet ------------------------------------------------------------------------
+
+    def feet_in_trunk(self, feet_world: Mapping[str, Vec3], pose: BodyPose) -> dict[str, Vec3]:
+        """World-frame foot positions seen from a trunk at ``pose``."""
+        return {name: pose.to_trunk(p) for name, p in feet_world.items()}
+
+    def feet_in_world(self, feet_trunk: Mapping[str, Vec3], pose: BodyPose) -> dict[str, Vec3]:
+        """Trunk-frame foot positions placed in the world by ``pose``."""
+        return {name: pose.to_world(p) for name, p in feet_trunk.items()}
+
+    def joint_angles(
+        self, feet_world: Mapping[str, Vec3], pose: BodyPose
+    ) -> dict[str, JointAngles]:
+        """Joint angles of each named leg holding its foot at a world point with the trunk at
+        ``pose``. Raises KinematicsError if a target is out of reach."""
+        return {
+            name: self.leg(name).ik(p) for name, p in self.feet_in_trunk(feet_world, pose).items()
+        }
+
+    def set_points(self, feet_world: Mapping[str, Vec3], pose: BodyPose) -> dict[int, int]:
+        """Rounded, limit-checked set points (servo id → tick) of each named leg for world-frame
+        feet and a trunk pose. Raises KinematicsError naming the leg, target and limit."""
+        return self.set_points_trunk(self.feet_in_trunk(feet_world, pose))
+
+    def set_points_trunk(self, feet_trunk: Mapping[str, Vec3]) -> dict[int, int]:
+        """Rounded, limit-checked set points (servo id → tick) for trunk-frame feet."""
+        out: dict[int, int] = {}
+        for name, p in feet_trunk.items():
+            leg = self.leg(name)
+            for servo, tick in zip(leg.servos, leg.set_points(p), strict=True):
+                out[servo.id] = tick
+        return out
+
+    def feet_from_ticks(self, ticks: Mapping[int, float]) -> dict[str, Vec3]:
+        """Trunk-frame foot positions of every leg whose three servo positions are given."""
+        feet: dict[str, Vec3] = {}
+        for name, leg in self.legs.items():
+            ids = [s.id for s in leg.servos]
+            if all(i in ticks for i in ids):
+                feet[name] = leg.foot_from_ticks((ticks[ids[0]], ticks[ids[1]], ticks[ids[2]]))
+        return feet

@@ -1,0 +1,172 @@
+"""Closed-form kinematics of one yaw–pitch–pitch leg, and ticks ↔ radians.
+
+Frames (see :mod:`hexa.config.robot`): the *mount frame* of a leg has its origin at the leg's
+mount point, x along ``mount_yaw_deg``, z up (parallel to the trunk's z). Joint angles are the
+coxa yaw about z, the femur pitch (positive up) and the tibia pitch *relative to the femur*
+(positive up); all three are 0 with the leg stretched straight out horizontally. So
+
+    r = L_coxa + L_femur cos(femur) + L_tibia cos(femur + tibia)
+    z =          L_femur sin(femur) + L_tibia sin(femur + tibia)
+    (x, y) = r (cos(coxa), sin(coxa))
+
+Inverse kinematics picks the knee-down solution: the tibia folds *down* from the femur
+(``tibia <= 0``), which puts the femur–tibia joint above the line from femur axis to foot — the
+usual standing posture of a hexapod, never the knee-under-the-foot twin solution.
+
+Nothing is ever clamped: an unreachable target or a set point outside a servo's tick range raises
+:class:`~hexa.errors.KinematicsError` naming the leg, the target and the limit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from hexa.config.robot import JointServo, LegDescription, LinkDescription
+from hexa.errors import KinematicsError
+
+Vec3 = tuple[float, float, float]
+
+JOINTS = ("coxa", "femur", "tibia")
+_EPS = 1e-12
+
+
+class JointAngles(NamedTuple):
+    """Joint angles of one leg in radians (coxa yaw, femur pitch, tibia pitch rel. femur)."""
+
+    coxa: float
+    femur: float
+    tibia: float
+
+
+class JointTicks(NamedTuple):
+    """Servo positions of one leg in ticks (floats unless rounded to set points)."""
+
+    coxa: float
+    femur: float
+    tibia: float
+
+
+def _fmt(p: Vec3) -> str:
+    return "(" + ", ".join(f"{v:+.4f}" for v in p) + ") m"
+
+
+class LegKinematics:
+    """IK/FK of one leg described by ``leg`` with link lengths ``links``.
+
+    Methods ending in ``_local`` work in the leg's mount frame; the others in the trunk frame.
+    """
+
+    __slots__ = ("_cos", "_sin", "leg", "links", "mount", "name")
+
+    def __init__(self, leg: LegDescription, links: LinkDescription) -> None:
+        self.leg = leg
+        self.links = links
+        self.name = leg.name
+        self.mount: Vec3 = leg.mount
+        yaw = math.radians(leg.mount_yaw_deg)
+        self._cos = math.cos(yaw)
+        self._sin = math.sin(yaw)
+
+    # -- frames -----------------------------------------------------------------------------
+
+    def to_local(self, p: Vec3) -> Vec3:
+        """A trunk-frame point in this leg's mount frame."""
+        dx, dy, dz = p[0] - self.mount[0], p[1] - self.mount[1], p[2] - self.mount[2]
+        return (self._cos * dx + self._sin * dy, -self._sin * dx + self._cos * dy, dz)
+
+    def to_trunk(self, q: Vec3) -> Vec3:
+        """A mount-frame point in the trunk frame."""
+        x = self._cos * q[0] - self._sin * q[1] + self.mount[0]
+        y = self._sin * q[0] + self._cos * q[1] + self.mount[1]
+        return (x, y, q[2] + self.mount[2])
+
+    # -- forward / inverse ------------------------------------------------------------------
+
+    @property
+    def reach(self) -> tuple[float, float]:
+        """(min, max) distance from the femur axis to the foot [m]."""
+        l2, l3 = self.links.femur_length, self.links.tibia_length
+        return abs(l2 - l3), l2 + l3
+
+    def fk_local(self, angles: JointAngles | tuple[float, float, float]) -> Vec3:
+        """Foot position in the mount frame for joint angles in radians."""
+        c, f, t = angles
+        lk = self.links
+        r = lk.coxa_length + lk.femur_length * math.cos(f) + lk.tibia_length * math.cos(f + t)
+        z = lk.femur_length * math.sin(f) + lk.tibia_length * math.sin(f + t)
+        return (r * math.cos(c), r * math.sin(c), z)
+
+    def fk(self, angles: JointAngles | tuple[float, float, float]) -> Vec3:
+        """Foot position in the trunk frame for joint angles in radians."""
+        return self.to_trunk(self.fk_local(angles))
+
+    def ik_local(self, q: Vec3, *, frame: str = "mount", shown: Vec3 | None = None) -> JointAngles:
+        """Joint angles (knee-down) putting the foot at ``q`` in the mount frame.
+
+        Raises KinematicsError if ``q`` is out of the leg's reach. Joint limits are not checked
+        here (see :meth:`check_limits` and :meth:`set_points`).
+        """
+        x, y, z = q
+        lk = self.links
+        l2, l3 = lk.femur_length, lk.tibia_length
+        coxa = math.atan2(y, x) if math.hypot(x, y) > _EPS else 0.0
+        u = math.hypot(x, y) - lk.coxa_length
+        d2 = u * u + z * z
+        d = math.sqrt(d2)
+        lo, hi = self.reach
+        if d > hi * (1 + 1e-12) or d < lo * (1 - 1e-12):
+            raise KinematicsError(
+                f"leg {self.name}: target {_fmt(shown or q)} ({frame} frame) out of reach: "
+                f"{d:.4f} m from the femur axis, reach is {lo:.4f}–{hi:.4f} m"
+            )
+        cos_t = max(-1.0, min(1.0, (d2 - l2 * l2 - l3 * l3) / (2 * l2 * l3)))
+        tibia = -math.acos(cos_t)
+        femur = math.atan2(z, u) - math.atan2(l3 * math.sin(tibia), l2 + l3 * math.cos(tibia))
+        femur = math.remainder(femur, math.tau)
+        return JointAngles(coxa, femur, tibia)
+
+    def ik(self, p: Vec3) -> JointAngles:
+        """Joint angles (knee-down) putting the foot at ``p`` in the trunk frame."""
+        return self.ik_local(self.to_local(p), frame="trunk", shown=p)
+
+    # -- ticks ------------------------------------------------------------------------------
+
+    @property
+    def servos(self) -> tuple[JointServo, JointServo, JointServo]:
+        return self.leg.servos
+
+    def to_ticks(self, angles: JointAngles | tuple[float, float, float]) -> JointTicks:
+        """Unrounded tick positions for joint angles (per-servo offset and direction)."""
+        c, f, t = (s.tick(a) for s, a in zip(self.servos, angles, strict=True))
+        return JointTicks(c, f, t)
+
+    def from_ticks(self, ticks: JointTicks | tuple[float, float, float]) -> JointAngles:
+        """Joint angles in radians for tick positions."""
+        c, f, t = (s.angle(k) for s, k in zip(self.servos, ticks, strict=True))
+        return JointAngles(c, f, t)
+
+    def check_limits(self, ticks: JointTicks | tuple[float, float, float], target: Vec3) -> None:
+        """Raise KinematicsError if any tick lies outside its servo's [min_tick, max_tick]."""
+        for joint, servo, tick in zip(JOINTS, self.servos, ticks, strict=True):
+            if tick < servo.min_tick - 1e-9 or tick > servo.max_tick + 1e-9:
+                bound = "min_tick" if tick < servo.min_tick else "max_tick"
+                value = servo.min_tick if bound == "min_tick" else servo.max_tick
+                raise KinematicsError(
+                    f"leg {self.name}: target {_fmt(target)} (trunk frame) needs {joint} "
+                    f"(servo {servo.id}) at tick {tick:.1f}, beyond its {bound} {value}"
+                )
+
+    def set_points(self, p: Vec3) -> tuple[int, int, int]:
+        """Rounded, limit-checked set points (coxa, femur, tibia ticks) for a trunk-frame foot.
+
+        Raises KinematicsError naming the leg, the target and the reach or joint limit.
+        """
+        ticks = self.to_ticks(self.ik(p))
+        rounded = (round(ticks[0]), round(ticks[1]), round(ticks[2]))
+        self.check_limits(rounded, p)
+        return rounded
+
+    def foot_from_ticks(self, ticks: JointTicks | tuple[float, float, float]) -> Vec3:
+        """Trunk-frame foot position for servo positions in ticks (e.g. present positions)."""
+        return self.fk(self.from_ticks(ticks))
