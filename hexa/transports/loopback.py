@@ -81,6 +81,10 @@ class LoopbackTransport(Transport):
         self._buffer.clear()
         return data
 
+    async def __aenter__(self) -> LoopbackTransport:
+        await self.open()
+        return self
+
     def reset_input(self) -> None:
         self._buffer.clear()
 
