@@ -1,0 +1,228 @@
+"""A transport over a real serial port (USB2Dynamixel, U2D2, a UART, or a pseudo-terminal).
+
+Built on pyserial-asyncio: the event loop watches the port's file descriptor and a small
+protocol appends what arrives to a buffer and wakes the one pending read. Port tuning that a
+pseudo-terminal or some adapters refuse (the low-latency flag, RTS/DTR, RS-485 mode) is tried
+and, on refusal, logged at debug level and ignored.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import serial
+import serial_asyncio
+
+from hexa.errors import ConfigError, TransportError
+from hexa.transports.base import Transport
+
+log = logging.getLogger(__name__)
+
+try:
+    from termios import error as _TermiosError
+except ImportError:  # pragma: no cover - not POSIX
+    _TermiosError = OSError  # type: ignore[misc,assignment]
+_FLUSH_ERRORS = (OSError, serial.SerialException, _TermiosError)
+_OPTIONS = frozenset({"echo", "low_latency", "rs485", "rts", "dtr", "exclusive", "latency_s"})
+
+
+class _Receiver(asyncio.Protocol):
+    """Collects received bytes and wakes the waiting read."""
+
+    def __init__(self) -> None:
+        self.buffer = bytearray()
+        self.waiter: asyncio.Future[None] | None = None
+        self.lost = False
+        self.reason: Exception | None = None
+
+    def data_received(self, data: bytes) -> None:
+        self.buffer += data
+        self._wake()
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self.lost = True
+        self.reason = exc
+        self._wake()
+
+    def _wake(self) -> None:
+        waiter = self.waiter
+        if waiter is not None and not waiter.done():
+            waiter.set_result(None)
+
+
+def _expire(waiter: asyncio.Future[None]) -> None:
+    if not waiter.done():
+        waiter.set_result(None)
+
+
+def ftdi_latency_s(port: str) -> float | None:
+    """The FTDI latency timer of ``port`` in seconds (from sysfs), if it has one."""
+    name = os.path.basename(os.path.realpath(port))
+    path = Path("/sys/bus/usb-serial/devices") / name / "latency_timer"
+    try:
+        return int(path.read_text().strip()) / 1000.0
+    except (OSError, ValueError):
+        return None
+
+
+class SerialTransport(Transport):
+    """A :class:`Transport` over a serial device path (or a pyserial URL).
+
+    ``low_latency`` asks the driver for ASYNC_LOW_LATENCY; ``rs485`` switches the UART to
+    RS-485 mode (RTS drives the transmitter); ``rts``/``dtr`` set those lines when not
+    ``None``; ``echo`` says the adapter echoes requests. ``latency_s`` is the adapter's
+    receive latency (the FTDI latency timer, read from sysfs when ``None``), which the bus
+    adds to its timeouts.
+    """
+
+    def __init__(
+        self,
+        port: str,
+        baudrate: int = 1_000_000,
+        *,
+        echo: bool = False,
+        low_latency: bool = True,
+        rs485: bool = False,
+        rts: bool | None = None,
+        dtr: bool | None = None,
+        exclusive: bool | None = None,
+        latency_s: float | None = None,
+    ) -> None:
+        self.port = port
+        self.baudrate = baudrate
+        self.echo = echo
+        self.low_latency = low_latency
+        self.rs485 = rs485
+        self.rts = rts
+        self.dtr = dtr
+        self.exclusive = exclusive
+        self.latency_s = latency_s if latency_s is not None else 0.0
+        self._detect_latency = latency_s is None
+        self._transport: serial_asyncio.SerialTransport | None = None
+        self._receiver: _Receiver | None = None
+
+    @property
+    def is_open(self) -> bool:
+        return self._receiver is not None and not self._receiver.lost
+
+    async def open(self) -> None:
+        """Open and tune the port; raises :class:`TransportError` ``cannot open: <reason>``."""
+        if self.is_open:
+            return
+        loop = asyncio.get_running_loop()
+        kwargs: dict[str, Any] = {"baudrate": self.baudrate}
+        if self.exclusive is not None:
+            kwargs["exclusive"] = self.exclusive
+        try:
+            transport, receiver = await serial_asyncio.create_serial_connection(
+                loop, _Receiver, self.port, **kwargs
+            )
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise TransportError(f"cannot open: {exc}", port=self.port) from None
+        self._transport, self._receiver = transport, receiver
+        self._tune(transport.serial)
+        if self._detect_latency:
+            self.latency_s = ftdi_latency_s(self.port) or 0.0
+            if self.latency_s > 0.002:
+                log.info(
+                    "%s: USB latency timer %.0f ms dominates every reply; set it to 1 "
+                    "(/sys/bus/usb-serial/devices/*/latency_timer)", self.port,
+                    self.latency_s * 1e3,
+                )
+
+    def _tune(self, port: serial.Serial) -> None:
+        def attempt(what: str, action: Callable[[], object]) -> None:
+            try:
+                action()
+            except (OSError, ValueError, NotImplementedError, AttributeError) as exc:
+                log.debug("%s: %s not supported here (%s)", self.port, what, exc)
+
+        if self.low_latency:
+            attempt("low-latency mode", lambda: port.set_low_latency_mode(True))
+        if self.rs485:
+            from serial.rs485 import RS485Settings
+
+            attempt("RS-485 mode", lambda: setattr(port, "rs485_mode", RS485Settings()))
+        if self.rts is not None:
+            attempt("RTS", lambda: setattr(port, "rts", self.rts))
+        if self.dtr is not None:
+            attempt("DTR", lambda: setattr(port, "dtr", self.dtr))
+
+    async def close(self) -> None:
+        transport, self._transport = self._transport, None
+        receiver, self._receiver = self._receiver, None
+        if transport is not None:
+            transport.close()
+            await asyncio.sleep(0)  # let connection_lost run and release the device
+        if receiver is not None:
+            receiver.lost = True
+            receiver._wake()
+
+    def _live(self) -> _Receiver:
+        receiver = self._receiver
+        if receiver is None:
+            raise TransportError("not open", port=self.port)
+        if receiver.lost:
+            reason = f": {receiver.reason}" if receiver.reason else ""
+            raise TransportError(f"port lost{reason}", port=self.port)
+        return receiver
+
+    def write(self, data: bytes) -> None:
+        self._live()
+        assert self._transport is not None
+        self._transport.write(data)
+
+    async def read(self, deadline: float) -> bytes:
+        receiver = self._receiver
+        if receiver is None or (receiver.lost and not receiver.buffer):
+            self._live()
+        assert receiver is not None
+        if not receiver.buffer:
+            loop = asyncio.get_running_loop()
+            if loop.time() < deadline:
+                waiter = loop.create_future()
+                receiver.waiter = waiter
+                timer = loop.call_at(deadline, _expire, waiter)
+                try:
+                    await waiter
+                finally:
+                    timer.cancel()
+                    receiver.waiter = None
+        if receiver.buffer:
+            data = bytes(receiver.buffer)
+            receiver.buffer.clear()
+            return data
+        if receiver.lost:
+            self._live()
+        return b""
+
+    def reset_input(self) -> None:
+        receiver = self._receiver
+        if receiver is None:
+            return
+        receiver.buffer.clear()
+        if self._transport is not None:
+            try:
+                self._transport.serial.reset_input_buffer()
+            except _FLUSH_ERRORS as exc:
+                log.debug("%s: input flush failed (%s)", self.port, exc)
+
+
+def SerialTransportFactory(port: str, baudrate: int = 1_000_000, **options: Any) -> SerialTransport:
+    """Build a :class:`SerialTransport` (the ``serial`` entry point of ``hexa.transports``).
+
+    Raises :class:`ConfigError` naming an unknown option.
+    """
+    unknown = sorted(set(options) - _OPTIONS)
+    if unknown:
+        raise ConfigError(
+            f"unknown serial transport option(s) {', '.join(unknown)}; "
+            f"known: {', '.join(sorted(_OPTIONS))}",
+            field="transport",
+        )
+    return SerialTransport(port, baudrate, **options)
