@@ -1,0 +1,153 @@
+"""Serve an emulated servo chain on a pseudo-terminal, for any master that opens a serial port.
+
+A thread waits on the pty master (poll, no busy loop while idle), feeds what the master wrote
+to the chain and writes the replies back with wire timing: each request is taken to end
+``len × 10 / baud`` after it was read, each reply is written once its return delay and its
+own bytes' wire time have passed. The link path is a symlink to the slave device.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import select
+import threading
+import time
+import tty
+from types import TracebackType
+
+from hexa.emulator.chain import ServoChain
+from hexa.errors import TransportError
+
+_SPIN_S = 0.001
+"""Below this, sleeping overshoots: spin instead."""
+_NO_SLAVE_RETRY_S = 0.05
+"""Pause before reading again when the master side reports that no slave is open."""
+_CHUNK = 4096
+
+
+class PtyEmulator:
+    """``chain`` behind a pty whose slave is reachable at ``link_path``.
+
+    ``lock`` is held while the chain handles a request: take it to inspect or change servo
+    state from another thread.
+    """
+
+    def __init__(self, chain: ServoChain, link_path: str, *, wire_timing: bool = True) -> None:
+        self.chain = chain
+        self.link_path = link_path
+        self.wire_timing = wire_timing
+        self.lock = threading.Lock()
+        self.device: str | None = None
+        """The slave device (``/dev/pts/N``) while serving."""
+        self._master = self._slave = -1
+        self._wake_r = self._wake_w = -1
+        self._thread: threading.Thread | None = None
+        self._stopping = threading.Event()
+
+    def start(self) -> None:
+        """Open the pty, make the link, start serving. Raises :class:`TransportError` naming
+        the link path when it cannot be created (exists as a regular file, missing directory)."""
+        if self._thread is not None:
+            return
+        master, slave = os.openpty()
+        tty.setraw(slave)
+        os.set_blocking(master, False)
+        device = os.ttyname(slave)
+        try:
+            _make_link(device, self.link_path)
+        except OSError as exc:
+            os.close(master)
+            os.close(slave)
+            message = f"cannot create link: {exc.strerror}"
+            raise TransportError(message, port=self.link_path) from None
+        self._master, self._slave, self.device = master, slave, device
+        self._wake_r, self._wake_w = os.pipe()
+        self._stopping.clear()
+        self._thread = threading.Thread(target=self._serve, name="hexa-pty-emulator", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop serving, close the pty and remove the link; idempotent."""
+        if self._thread is None:
+            return
+        self._stopping.set()
+        os.write(self._wake_w, b"\0")
+        self._thread.join()
+        self._thread = None
+        for fd in (self._master, self._slave, self._wake_r, self._wake_w):
+            os.close(fd)
+        self._master = self._slave = self._wake_r = self._wake_w = -1
+        with contextlib.suppress(OSError):
+            if os.path.islink(self.link_path) and os.readlink(self.link_path) == self.device:
+                os.unlink(self.link_path)
+        self.device = None
+
+    def __enter__(self) -> PtyEmulator:
+        self.start()
+        return self
+
+    def __exit__(
+        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.stop()
+
+    def _serve(self) -> None:
+        poller = select.poll()
+        poller.register(self._master, select.POLLIN)
+        poller.register(self._wake_r, select.POLLIN)
+        while not self._stopping.is_set():
+            events = dict(poller.poll())
+            if self._wake_r in events:
+                return
+            if self._master in events:
+                self._read_once()
+
+    def _read_once(self) -> None:
+        try:
+            data = os.read(self._master, _CHUNK)
+        except BlockingIOError:
+            return
+        except OSError:  # EIO: no slave open right now; wait for the master to reopen it
+            self._stopping.wait(_NO_SLAVE_RETRY_S)
+            return
+        if not data:
+            self._stopping.wait(_NO_SLAVE_RETRY_S)
+            return
+        self._answer(data)
+
+    def _answer(self, data: bytes) -> None:
+        byte_time = self.chain.byte_time_s if self.wire_timing else 0.0
+        request_time = len(data) * byte_time
+        end = time.perf_counter() + request_time
+        with self.lock:
+            replies = self.chain.receive(data, now=time.monotonic() + request_time)
+        line_free = end
+        for reply in replies:
+            if self.wire_timing:
+                line_free = max(end + reply.delay_s, line_free) + len(reply.data) * byte_time
+                _sleep_until(line_free)
+            self._send(reply.data)
+
+    def _send(self, data: bytes) -> None:
+        # OSError (full buffer included): nobody drains the line; the bytes are lost
+        with contextlib.suppress(OSError):
+            os.write(self._master, data)
+
+
+def _sleep_until(target: float) -> None:
+    while (remaining := target - time.perf_counter()) > 0:
+        if remaining > 2 * _SPIN_S:
+            time.sleep(remaining - _SPIN_S)
+
+
+def _make_link(device: str, link_path: str) -> None:
+    """Point ``link_path`` at ``device``, replacing a stale symlink but never a real file."""
+    if os.path.lexists(link_path) and not os.path.islink(link_path):
+        raise FileExistsError(errno.EEXIST, "exists and is not a symlink")
+    tmp = f"{link_path}.{os.getpid()}.tmp"
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(tmp)
+    os.symlink(device, tmp)
+    os.replace(tmp, link_path)
