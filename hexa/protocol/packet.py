@@ -72,8 +72,10 @@ class PacketParser:
     """Incremental parser: feed bytes in any chunking, take out whole packets.
 
     After garbage, a corrupted checksum or a truncated packet it drops one byte at a time
-    until the next plausible header, so a good packet behind a bad one is never lost. The
-    buffer never holds more than one maximal packet plus the last chunk fed.
+    until the next plausible header, so a good packet behind a bad one is not lost: a
+    truncated packet is abandoned as soon as a complete valid packet follows it, even when
+    the bytes it swallowed happen to pass its checksum. Between calls the buffer holds less
+    than one maximal packet.
     """
 
     __slots__ = ("_buf", "corrupt", "discarded", "max_params")
@@ -107,6 +109,27 @@ class PacketParser:
         del self._buf[:n]
         self.discarded += n
 
+    def _frame_at(self, pos: int) -> int:
+        """Length of a complete, checksum-valid packet starting at ``pos``, else 0."""
+        buf = self._buf
+        if len(buf) < pos + 4 or buf[pos + 2] == 0xFF:
+            return 0
+        length = buf[pos + 3]
+        total = length + 4
+        if length < 2 or length > self.max_params + 2 or len(buf) < pos + total:
+            return 0
+        return total if checksum(buf[pos + 2 : pos + total - 1]) == buf[pos + total - 1] else 0
+
+    def _inner_packet(self, lo: int, hi: int) -> int:
+        """Start of the first complete valid packet whose header lies in ``lo..hi-1``, or -1."""
+        buf = self._buf
+        pos = buf.find(HEADER, lo, hi + 1)
+        while 0 <= pos < hi:
+            if self._frame_at(pos):
+                return pos
+            pos = buf.find(HEADER, pos + 1, hi + 1)
+        return -1
+
     def _next(self) -> Packet | None:
         buf = self._buf
         while True:
@@ -130,10 +153,23 @@ class PacketParser:
                 continue
             total = length + 4
             if len(buf) < total:
-                return None
+                # still arriving, unless a whole packet follows: then this one was truncated
+                inner = self._inner_packet(2, len(buf))
+                if inner < 0:
+                    return None
+                self.corrupt += 1
+                self._drop(inner)
+                continue
             if checksum(buf[2 : total - 1]) != buf[total - 1]:
                 self.corrupt += 1
                 self._drop(1)
+                continue
+            # a truncated packet can pass the checksum by chance over the next packet's
+            # bytes: a complete valid packet starting inside it wins
+            inner = self._inner_packet(2, total)
+            if inner >= 0:
+                self.corrupt += 1
+                self._drop(inner)
                 continue
             pkt = Packet(servo_id, buf[4], bytes(buf[5 : total - 1]))
             del buf[:total]
