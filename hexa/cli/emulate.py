@@ -1,0 +1,62 @@
+"""``hexa emulate``: serve emulated AX-12A servos on a pty until SIGINT or SIGTERM.
+
+Any master (hexa's serial transport, DynamixelSDK, a terminal program) opens ``--link`` as
+if it were a USB2Dynamixel and talks Protocol 1.0 to the emulated chain.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import threading
+from types import FrameType
+from typing import Any
+
+from hexa.cli.common import add_baud_argument, add_ids_argument, ax_baud_rate, id_list, id_ranges
+from hexa.emulator.chain import ServoChain
+from hexa.emulator.pty import PtyEmulator
+
+
+def register(subparsers: Any) -> None:
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        "emulate", help="serve emulated AX-12A servos on a pseudo-terminal",
+        description=__doc__.splitlines()[0] if __doc__ else None,
+    )
+    parser.add_argument("--link", required=True, metavar="PATH",
+                        help="symlink to create, pointing at the pty slave")
+    add_ids_argument(parser, "1-18", "servo ids on the chain")
+    add_baud_argument(parser)
+    parser.add_argument("--no-wire-timing", action="store_true",
+                        help="answer at once instead of after return delay and byte times")
+    # Later: --world CONFIG (servos moved by the MuJoCo twin instead of KinematicShaft)
+    # and --faults SPEC (hexa.faults injected through ServoChain.faults).
+    parser.set_defaults(func=run)
+
+
+def build_chain(args: argparse.Namespace) -> ServoChain:
+    """The servo chain the options describe (the seam for ``--world`` and ``--faults``)."""
+    return ServoChain.kinematic(id_list(args.ids), ax_baud_rate(args.baud))
+
+
+def run(args: argparse.Namespace) -> int:
+    chain = build_chain(args)
+    stop = threading.Event()
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with PtyEmulator(chain, args.link, wire_timing=not args.no_wire_timing) as emulator:
+            timing = "no wire timing" if args.no_wire_timing else "wire timing"
+            print(
+                f"hexa emulate: {len(chain.ids)} AX-12A (ids {id_ranges(chain.ids)}) on "
+                f"{args.link} -> {emulator.device} at {chain.baudrate} baud, {timing}",
+                flush=True,
+            )
+            while not stop.wait(1.0):
+                pass
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    return 0
