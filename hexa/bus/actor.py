@@ -125,6 +125,7 @@ class Bus(BusOperations):
         self._task: asyncio.Task[None] | None = None
         self._current: _Transaction | None = None
         self._closing = False
+        self._transport_closed = False
         self._failure: BaseException | None = None
 
     # -- configuration --------------------------------------------------------------------
@@ -224,7 +225,8 @@ class Bus(BusOperations):
                     raise
         finally:
             _OWNED.discard(self._transport)
-            if self.manage_transport and task is not None:
+            if self.manage_transport and task is not None and not self._transport_closed:
+                self._transport_closed = True
                 await self._transport.close()
 
     async def __aenter__(self) -> Bus:
