@@ -19,6 +19,8 @@ COMMANDS = [
     # module names under hexa.cli, each with register(subparsers)
     "emulate",
     "scan",
+    "plugins",
+    "telemetry",
 ]
 
 

@@ -1,0 +1,1 @@
+"""hexa's built-in plugins, each module registered through the ``hexa`` entry-point group."""
