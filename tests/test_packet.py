@@ -135,7 +135,8 @@ def test_truncated_packet_then_a_good_one(first: Packet, data: st.DataObject, go
     wire = encode_status(first.servo_id, first.code, first.params)
     cut = data.draw(st.integers(1, len(wire) - 1))
     parser = PacketParser()
-    out = parser.feed(wire[:cut]) + parser.feed(encode_status(good.servo_id, good.code, good.params))
+    good_wire = encode_status(good.servo_id, good.code, good.params)
+    out = parser.feed(wire[:cut]) + parser.feed(good_wire)
     assert out == [good]
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hexa.protocol.control_table import AX12A, Access, Register, ControlTable
+from hexa.protocol.control_table import AX12A, Access, ControlTable, Register
 from hexa.protocol.errors import ErrorFlag, decode_error
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import (

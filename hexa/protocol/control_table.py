@@ -68,7 +68,8 @@ class ControlTable:
         image = bytearray(self.size)
         for reg in self:
             if reg.default is not None:
-                image[reg.address : reg.address + reg.size] = reg.default.to_bytes(reg.size, "little")
+                value = reg.default.to_bytes(reg.size, "little")
+                image[reg.address : reg.address + reg.size] = value
         return image
 
 

@@ -1,0 +1,150 @@
+"""The serial transport on a raw pseudo-terminal, and transports found by name."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import os
+from collections.abc import Iterator
+
+import pytest
+
+from hexa.errors import ConfigError, PluginError, TransportError
+from hexa.transports.loopback import LoopbackTransport, LoopbackTransportFactory
+from hexa.transports.registry import (
+    available_transports,
+    create_transport,
+    get_transport_factory,
+    open_transport,
+    split_spec,
+)
+from hexa.transports.serial import SerialTransport, SerialTransportFactory
+
+
+class Pty:
+    """A raw pseudo-terminal pair: the test plays the far end on ``master``."""
+
+    def __init__(self) -> None:
+        self.master, self._slave = os.openpty()
+        os.set_blocking(self.master, False)
+        self.path = os.ttyname(self._slave)
+
+    def close_master(self) -> None:
+        if self.master >= 0:
+            os.close(self.master)
+            self.master = -1
+
+    def close(self) -> None:
+        self.close_master()
+        os.close(self._slave)
+
+
+@pytest.fixture
+def pty() -> Iterator[Pty]:
+    pair = Pty()
+    try:
+        yield pair
+    finally:
+        pair.close()
+
+
+async def _master_read(master: int, n: int) -> bytes:
+    got = b""
+    for _ in range(200):
+        with contextlib.suppress(BlockingIOError):
+            got += os.read(master, 256)
+        if len(got) >= n:
+            return got
+        await asyncio.sleep(0.005)
+    return got
+
+
+async def test_nonexistent_port_names_it() -> None:
+    transport = SerialTransport("/dev/hexa-no-such-port")
+    with pytest.raises(TransportError, match="cannot open") as info:
+        await transport.open()
+    assert info.value.port == "/dev/hexa-no-such-port"
+    assert str(info.value).startswith("/dev/hexa-no-such-port: cannot open")
+
+
+async def test_bytes_both_ways_on_a_pty_despite_refused_tuning(pty: Pty) -> None:
+    master, path = pty.master, pty.path
+    transport = SerialTransport(path, low_latency=True, rs485=True, rts=True, dtr=False)
+    async with transport:
+        loop = asyncio.get_running_loop()
+        transport.write(b"\xff\xff\x01\x02\x01\xfb")
+        assert await _master_read(master, 6) == b"\xff\xff\x01\x02\x01\xfb"
+        os.write(master, b"\x01\x02")
+        assert await transport.read(loop.time() + 1.0) == b"\x01\x02"
+        t0 = loop.time()
+        assert await transport.read(t0 + 0.02) == b""
+        assert loop.time() >= t0 + 0.02
+        os.write(master, b"stale")
+        await asyncio.sleep(0.02)
+        transport.reset_input()
+        assert await transport.read(loop.time() + 0.01) == b""
+
+
+async def test_vanished_port_fails_the_pending_read(pty: Pty) -> None:
+    path = pty.path
+    async with SerialTransport(path) as transport:
+        loop = asyncio.get_running_loop()
+        reading = asyncio.create_task(transport.read(loop.time() + 5.0))
+        await asyncio.sleep(0.01)
+        pty.close_master()
+        with pytest.raises(TransportError, match="port lost"):
+            await reading
+        with pytest.raises(TransportError):
+            transport.write(b"\x00")
+
+
+async def test_closed_transport_refuses() -> None:
+    transport = SerialTransport("/dev/null-never-opened")
+    with pytest.raises(TransportError, match="not open"):
+        transport.write(b"x")
+    await transport.close()
+
+
+def test_serial_factory_rejects_unknown_options() -> None:
+    assert isinstance(SerialTransportFactory("/dev/ttyUSB0", 1_000_000, echo=True), SerialTransport)
+    with pytest.raises(ConfigError, match="bogus"):
+        SerialTransportFactory("/dev/ttyUSB0", 1_000_000, bogus=1)
+
+
+def test_entry_points_name_both_builtin_transports() -> None:
+    assert {"serial", "loopback"} <= set(available_transports())
+    assert get_transport_factory("serial") is SerialTransportFactory
+    assert get_transport_factory("loopback") is LoopbackTransportFactory
+
+
+def test_unknown_transport_lists_the_available_ones() -> None:
+    with pytest.raises(PluginError, match=r"unknown transport 'carrier-pigeon'.*loopback.*serial"):
+        get_transport_factory("carrier-pigeon")
+    with pytest.raises(PluginError):
+        create_transport("carrier-pigeon:coop")
+
+
+@pytest.mark.parametrize(
+    ("spec", "expected"),
+    [
+        ("/dev/ttyUSB0", ("serial", "/dev/ttyUSB0")),
+        ("serial:/dev/ttyUSB0", ("serial", "/dev/ttyUSB0")),
+        ("COM3", ("serial", "COM3")),
+        ("socket://localhost:7000", ("serial", "socket://localhost:7000")),
+        ("loopback", ("loopback", "loopback")),
+        ("loopback:1-3", ("loopback", "loopback:1-3")),
+    ],
+)
+def test_transport_specs(spec: str, expected: tuple[str, str]) -> None:
+    assert split_spec(spec) == expected
+
+
+async def test_open_transport_by_spec() -> None:
+    transport = await open_transport("loopback:1-3", 1_000_000)
+    try:
+        assert isinstance(transport, LoopbackTransport)
+        assert transport.chain.ids == [1, 2, 3]
+    finally:
+        await transport.close()
+    with pytest.raises(TransportError, match="/dev/hexa-missing"):
+        await open_transport("/dev/hexa-missing")
