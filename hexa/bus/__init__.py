@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hexa.bus.actor import Bus, TransportGuard
+from hexa.bus.actor import Bus
 from hexa.bus.client import BusOperations, raise_for_error
 from hexa.bus.retry import NO_RETRY, Failure, RetryPolicy
 from hexa.bus.stats import BUCKET_EDGES_US, BusStats, LatencyHistogram
@@ -17,6 +17,7 @@ from hexa.bus.timing import (
     transaction_wire_time,
     wire_time,
 )
+from hexa.bus.transaction import TransportGuard
 
 __all__ = [
     "BUCKET_EDGES_US",

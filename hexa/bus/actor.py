@@ -19,6 +19,7 @@ from hexa.bus.retry import RetryPolicy
 from hexa.bus.settings import ServoSettings
 from hexa.bus.stats import BusStats, StatsRecorder
 from hexa.bus.timing import DEFAULT_RETURN_DELAY_S, Timing, wire_time
+from hexa.bus.transaction import Transaction, TransportGuard
 from hexa.errors import BusClosed, BusTimeout, CorruptReply, TransportError
 from hexa.protocol.control_table import AX12A, ControlTable
 from hexa.protocol.packet import OVERHEAD, PacketParser, StatusPacket
@@ -28,57 +29,6 @@ log = logging.getLogger(__name__)
 
 _OK, _TIMEOUT, _CORRUPT = 0, 1, 2
 _OWNED: weakref.WeakSet[Transport] = weakref.WeakSet()
-
-
-class _Transaction:
-    __slots__ = ("future", "optional", "packet", "reply_id", "reply_params", "retry", "timeout")
-
-    def __init__(
-        self,
-        future: asyncio.Future[StatusPacket | None],
-        packet: bytes,
-        reply_id: int | None,
-        reply_params: int,
-        retry: RetryPolicy | None,
-        timeout: float | None,
-        optional: bool,
-    ) -> None:
-        self.future = future
-        self.packet = packet
-        self.reply_id = reply_id
-        self.reply_params = reply_params
-        self.retry = retry
-        self.timeout = timeout
-        self.optional = optional
-
-
-class TransportGuard:
-    """The bus's handle on its transport: wire operations refuse every task but the actor."""
-
-    __slots__ = ("_owner", "transport")
-
-    def __init__(self, transport: Transport) -> None:
-        self.transport = transport
-        self._owner: asyncio.Task[None] | None = None
-
-    def _check(self) -> None:
-        if asyncio.current_task() is not self._owner:
-            raise RuntimeError(
-                f"{self.transport.port}: the transport belongs to its bus actor; "
-                "submit transactions to the Bus instead"
-            )
-
-    def write(self, data: bytes) -> None:
-        self._check()
-        self.transport.write(data)
-
-    async def read(self, deadline: float) -> bytes:
-        self._check()
-        return await self.transport.read(deadline)
-
-    def reset_input(self) -> None:
-        self._check()
-        self.transport.reset_input()
 
 
 class Bus(BusOperations):
@@ -118,12 +68,12 @@ class Bus(BusOperations):
             return_delay_s, status_return_level, return_delays, status_return_levels
         )
         self._last_error: dict[int, int] = {}
-        self._queue: deque[_Transaction] = deque()
+        self._queue: deque[Transaction] = deque()
         self._parser = PacketParser()
         self._rec = StatsRecorder()
         self._wakeup: asyncio.Future[None] | None = None
         self._task: asyncio.Task[None] | None = None
-        self._current: _Transaction | None = None
+        self._current: Transaction | None = None
         self._closing = False
         self._transport_closed = False
         self._failure: BaseException | None = None
@@ -266,7 +216,7 @@ class Bus(BusOperations):
             raise self._refusal()
         future: asyncio.Future[StatusPacket | None] = self._task.get_loop().create_future()
         self._queue.append(
-            _Transaction(future, packet, reply_id, reply_params, retry, timeout, optional)
+            Transaction(future, packet, reply_id, reply_params, retry, timeout, optional)
         )
         self._wake()
         return await future
@@ -337,7 +287,7 @@ class Bus(BusOperations):
             self._current = None
 
     async def _execute(
-        self, txn: _Transaction, loop: asyncio.AbstractEventLoop
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop
     ) -> StatusPacket | None:
         rec = self._rec
         rec.transactions += 1
@@ -345,7 +295,11 @@ class Bus(BusOperations):
         reply_id = txn.reply_id
         timeout = 0.0
         if reply_id is not None:
-            timeout = txn.timeout or self.timeout_for(len(txn.packet), reply_id, txn.reply_params)
+            timeout = (
+                txn.timeout
+                if txn.timeout is not None
+                else self.timeout_for(len(txn.packet), reply_id, txn.reply_params)
+            )
         t0 = loop.time()
         attempts = 0
         only_corrupt = True
@@ -377,7 +331,7 @@ class Bus(BusOperations):
         raise BusTimeout(reply_id, timeout, attempts)
 
     async def _attempt(
-        self, txn: _Transaction, timeout: float, loop: asyncio.AbstractEventLoop
+        self, txn: Transaction, timeout: float, loop: asyncio.AbstractEventLoop
     ) -> tuple[int, StatusPacket | None]:
         guard, parser, rec = self._guard, self._parser, self._rec
         packet = txn.packet
