@@ -1,0 +1,241 @@
+"""The run configuration: pydantic models of every section of a hexa YAML file.
+
+Every model forbids unknown keys and is frozen. Units are in the field names (``_ms``, ``_s``,
+``_m``, ``_deg``, ``_hz``). :func:`hexa.config.loader.load_config` reads a file into
+:class:`HexaConfig`; ``docs/configuration.md`` is generated from these models
+(``python -m hexa.config.docs``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from hexa.config.robot import RobotDescription
+from hexa.config.sim import SimConfig
+from hexa.faults import FaultSpec, TimedFault
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SerialConfig(_Section):
+    """A real robot (or ``hexa emulate``) on a serial port."""
+
+    port: str = Field("/dev/ttyUSB0", min_length=1, description="device path or pyserial URL")
+    baudrate: int | None = Field(
+        None, gt=0, le=3_000_000, description="port rate [bit/s]; default: bus.baudrate"
+    )
+    echo: bool = Field(
+        False, description="the adapter echoes what it sends (half-duplex without TX gating)"
+    )
+
+
+class BackendConfig(_Section):
+    """What the bus talks to: the simulated twin (default) or a serial port."""
+
+    kind: Literal["sim", "serial"] = Field("sim", description="sim = MuJoCo twin; serial = port")
+    sim: SimConfig = Field(default_factory=SimConfig, description="the twin (kind: sim)")
+    serial: SerialConfig = Field(default_factory=SerialConfig, description="kind: serial")
+
+
+class BusConfig(_Section):
+    """The Dynamixel line: rate, servo reply settings, retries and reply timeouts."""
+
+    baudrate: int = Field(1_000_000, gt=0, le=3_000_000, description="servo line rate [bit/s]")
+    return_delay_us: int = Field(
+        500, ge=0, le=508, multiple_of=2,
+        description="servos' Return Delay Time [µs] (register value × 2; datasheet default 500)",
+    )
+    status_return_level: Literal[0, 1, 2] = Field(
+        2, description="0: replies to PING only, 1: also READ, 2: every instruction"
+    )
+    retries: int = Field(2, ge=0, le=10, description="extra attempts after a timeout or corruption")
+    timeout_margin_ms: float = Field(
+        2.0, ge=0, le=100, description="added to the computed wire time of a reply [ms]"
+    )
+    timeout_margin_factor: float = Field(
+        0.5, ge=0, le=10, description="wire time × (1 + factor) + margin is the reply timeout"
+    )
+
+
+class GaitConfig(_Section):
+    """Which gait plugin walks, and its parameters."""
+
+    name: str = Field("tripod", min_length=1, description="gait plugin name (hexa plugins)")
+    t_con_ms: float = Field(4.0, gt=0, le=1000, description="control period, one bus cycle [ms]")
+    t_des_s: float = Field(0.5, gt=0, le=10, description="duration of a swing-down [s]")
+    swing_up_s: float = Field(0.15, gt=0, le=10, description="duration of a swing-up [s]")
+    swing_forward_s: float = Field(0.25, gt=0, le=10, description="duration of a swing-forward [s]")
+    leveling_s: float = Field(0.3, gt=0, le=10, description="duration of a body move [s]")
+    stride_m: float = Field(0.04, ge=0, le=0.2, description="foot travel per step [m]")
+    swing_height_m: float = Field(0.03, gt=0, le=0.15, description="foot lift above stance [m]")
+    direction_deg: float = Field(
+        0.0, ge=-180, le=180, description="walking direction, trunk frame: 0 forward, 90 left"
+    )
+    turn_deg_per_cycle: float = Field(
+        0.0, ge=-45, le=45, description="trunk yaw per gait cycle, positive = left (CCW)"
+    )
+    body_height_m: float | None = Field(
+        None, gt=0, le=0.5, description="trunk height above ground; default: robot.stance.height"
+    )
+    params: dict[str, Any] = Field(
+        default_factory=dict, description="plugin-specific options, passed to the gait factory"
+    )
+
+
+class PluginsConfig(_Section):
+    """The plugin chosen for each role other than the gait, and plugins to leave out."""
+
+    contact_detector: str | None = Field(
+        None, description="foot-strike detector; default: the gait's own choice (none if open loop)"
+    )
+    leveler: str | None = Field(
+        None, description="leveling coordinator; default: the gait's own choice"
+    )
+    sinks: list[str] = Field(
+        default_factory=lambda: ["mcap"], description="telemetry sinks used when recording"
+    )
+    block: list[str] = Field(
+        default_factory=list,
+        description="entry-point names (whole plugin) or role:name (one offering) to ignore",
+    )
+
+
+class RunConfig(_Section):
+    """How long to walk: the run ends at the first limit reached (set at least one)."""
+
+    duration_s: float | None = Field(30.0, gt=0, description="sim or wall time to walk [s]")
+    distance_m: float | None = Field(
+        None, gt=0, description="trunk displacement along the walking direction [m]"
+    )
+    gait_cycles: int | None = Field(None, gt=0, description="complete gait cycles")
+
+    @model_validator(mode="after")
+    def _one_limit(self) -> RunConfig:
+        if self.duration_s is None and self.distance_m is None and self.gait_cycles is None:
+            raise ValueError("set at least one of duration_s, distance_m, gait_cycles")
+        return self
+
+
+class TelemetryConfig(_Section):
+    """The recording of a run (off unless ``file`` is set or ``--telemetry`` given)."""
+
+    file: str | None = Field(None, description="MCAP file to write (relative to the working dir)")
+    servo_rate_hz: float | None = Field(
+        None, gt=0, description="set points and readings per servo; default: every control tick"
+    )
+    pose_rate_hz: float = Field(100.0, gt=0, le=10_000, description="trunk pose (twin) [Hz]")
+    imu_rate_hz: float | None = Field(
+        None, gt=0, description="IMU samples; default: every sample the backend gives"
+    )
+    bus_stats_rate_hz: float = Field(1.0, gt=0, le=1000, description="bus counters [Hz]")
+    chunk_size_kib: int = Field(
+        64, ge=1, le=65536, description="MCAP chunk size; a crash loses at most one chunk [KiB]"
+    )
+
+
+class CalibrationConfig(_Section):
+    """Contact thresholds ε per leg: from a calibration file, then explicit values."""
+
+    file: str | None = Field(
+        None, description="thresholds file written by hexa calibrate (relative to this config)"
+    )
+    default_epsilon_ticks: float = Field(
+        8.0, gt=0, le=1023, description="ε for legs without a calibrated value [ticks]"
+    )
+    epsilon_ticks: dict[str, float] = Field(
+        default_factory=dict, description="per-leg ε, overriding the file [ticks]"
+    )
+
+    def epsilon(self, leg: str) -> float:
+        """ε of ``leg`` in ticks."""
+        return self.epsilon_ticks.get(leg, self.default_epsilon_ticks)
+
+
+class TimedFaultConfig(_Section):
+    id: int = Field(ge=0, le=253, description="servo id")
+    at_s: float = Field(0.0, ge=0, description="from this time into the run [s]")
+
+
+class FaultsConfig(_Section):
+    """Injected faults (the emulator and the twin only)."""
+
+    corrupt_rate: float = Field(0.0, ge=0, le=1, description="share of replies with bits flipped")
+    drop_rate: float = Field(0.0, ge=0, le=1, description="share of replies lost")
+    delay_ms: float = Field(0.0, ge=0, le=1000, description="extra delay of every reply [ms]")
+    silence: list[TimedFaultConfig] = Field(
+        default_factory=list, description="servos that stop answering: [{id, at_s}]"
+    )
+    overload: list[TimedFaultConfig] = Field(
+        default_factory=list, description="servos reporting overload: [{id, at_s}]"
+    )
+    overheat: list[TimedFaultConfig] = Field(
+        default_factory=list, description="servos reporting overheating: [{id, at_s}]"
+    )
+
+    def to_spec(self) -> FaultSpec:
+        """The :class:`hexa.faults.FaultSpec` the emulator and twin apply."""
+
+        def timed(items: list[TimedFaultConfig]) -> tuple[TimedFault, ...]:
+            return tuple(TimedFault(f.id, f.at_s) for f in items)
+
+        return FaultSpec(
+            corrupt_rate=self.corrupt_rate, drop_rate=self.drop_rate, delay_ms=self.delay_ms,
+            silence=timed(self.silence), overload=timed(self.overload),
+            overheat=timed(self.overheat),
+        )
+
+
+class HexaConfig(_Section):
+    """A whole run configuration (what ``hexa run CONFIG`` reads)."""
+
+    robot: RobotDescription = Field(
+        default_factory=RobotDescription,
+        description="the robot description, inline or a YAML file path relative to this config",
+    )
+    backend: BackendConfig = Field(default_factory=BackendConfig)
+    bus: BusConfig = Field(default_factory=BusConfig)
+    gait: GaitConfig = Field(default_factory=GaitConfig)
+    plugins: PluginsConfig = Field(default_factory=PluginsConfig)
+    run: RunConfig = Field(default_factory=RunConfig)
+    telemetry: TelemetryConfig = Field(default_factory=TelemetryConfig)
+    calibration: CalibrationConfig = Field(default_factory=CalibrationConfig)
+    faults: FaultsConfig = Field(default_factory=FaultsConfig)
+    seed: int = Field(0, ge=0, description="seeds fault injection and any randomness of a run")
+
+    @model_validator(mode="after")
+    def _cross_check(self) -> HexaConfig:
+        ids = set(self.robot.servo_ids)
+        for kind in ("silence", "overload", "overheat"):
+            for i, fault in enumerate(getattr(self.faults, kind)):
+                if fault.id not in ids:
+                    raise _FieldError(
+                        f"faults.{kind}[{i}].id", f"servo {fault.id} is not in the robot"
+                    )
+        legs = {leg.name for leg in self.robot.legs}
+        for leg in self.calibration.epsilon_ticks:
+            if leg not in legs:
+                raise _FieldError(
+                    "calibration.epsilon_ticks", f"unknown leg {leg!r} (legs: {', '.join(legs)})"
+                )
+        return self
+
+    @property
+    def body_height_m(self) -> float:
+        """The trunk height to walk at: the gait's override, else the robot's stance."""
+        return self.gait.body_height_m or self.robot.stance.height
+
+    @property
+    def serial_baudrate(self) -> int:
+        return self.backend.serial.baudrate or self.bus.baudrate
+
+
+class _FieldError(ValueError):
+    """A cross-section check failing at a field path (the loader reports ``path``)."""
+
+    def __init__(self, path: str, message: str) -> None:
+        self.path = path
+        super().__init__(f"{path}: {message}")
