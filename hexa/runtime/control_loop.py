@@ -1,0 +1,290 @@
+"""The one control loop: every t_con, write the changed set points, read the read set, publish.
+
+Each tick (on the clock's :class:`~hexa.clock.Ticker`):
+
+1. **write** — one SYNC WRITE of GOAL_POSITION carrying the servos whose set point changed since
+   it was last written (nothing at all when none changed);
+2. **read** — sequential READs of PRESENT_POSITION of the servos in this tick's read set (the
+   line is half duplex), in ascending id order;
+3. **publish** — a :class:`Tick` with what was written and read, handed to every coroutine
+   awaiting :meth:`ControlLoop.next_tick` and to every tick listener (telemetry).
+
+A coroutine that wants a joint read asks for it when it waits: ``await loop.next_tick(read=ids)``
+adds ``ids`` to the read set of the next tick to *start*, and returns that tick. Set points
+commanded before that call are written by that same tick. So one swing-down step of the paper
+(set the next set point, read the femur back) is::
+
+    joints.command(owner, {femur: theta_k})
+    tick = await loop.next_tick(read=[femur])
+    tick.positions[femur]  # present position right after the write
+
+A read that fails after the bus's retries is left out of ``Tick.positions``, counted, and
+reported as a :class:`~hexa.events.Fault`; ``max_missed_reads`` consecutive failures of one servo
+end the loop with :class:`~hexa.errors.SafeStop`, which every waiter receives.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import statistics
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+
+from hexa import clock
+from hexa.bus.client import BusOperations
+from hexa.errors import BusTimeout, CorruptReply, SafeStop
+from hexa.events import EventBus, Fault, FaultKind
+from hexa.runtime.joints import JointTable
+
+TickListener = Callable[["Tick"], None]
+
+MAX_PERIOD_SAMPLES = 100_000
+"""Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Tick:
+    """What one tick of the loop did."""
+
+    index: int
+    """Counts from 0."""
+    time: float
+    """Loop-clock time the tick started [s]."""
+    written: Mapping[int, int]
+    """Set points sent by this tick's SYNC WRITE (servo id → ticks); empty if none changed."""
+    positions: Mapping[int, int]
+    """Present positions read by this tick (servo id → ticks); a failed read is absent."""
+    finished: float
+    """Loop-clock time the tick's bus traffic ended [s]."""
+
+
+class ControlLoop:
+    """Runs the write → read → publish cycle every ``period_s`` over ``bus``.
+
+    Use as ``async with ControlLoop(bus, joints, 0.004) as loop:`` (or :meth:`start` /
+    :meth:`stop`). ``events`` receives read faults. Nothing but this loop touches the bus while
+    it runs (lifecycle code before and after may use the bus directly).
+    """
+
+    def __init__(
+        self,
+        bus: BusOperations,
+        joints: JointTable,
+        period_s: float,
+        *,
+        events: EventBus | None = None,
+        max_missed_reads: int = 5,
+        position_register: str = "PRESENT_POSITION",
+        goal_register: str = "GOAL_POSITION",
+    ) -> None:
+        if period_s <= 0:
+            raise ValueError(f"control period must be positive, got {period_s}")
+        self.bus = bus
+        self.joints = joints
+        self.period_s = period_s
+        self.events = events
+        self.max_missed_reads = max_missed_reads
+        self._position_register = position_register
+        self._goal_register = goal_register
+        self._ticker = clock.Ticker(period_s)
+        self._task: asyncio.Task[None] | None = None
+        self._waiters: list[asyncio.Future[Tick]] = []
+        self._reads: set[int] = set()
+        self._listeners: list[TickListener] = []
+        self._missed: dict[int, int] = {}
+        self._periods: list[float] = []
+        self._last_start: float | None = None
+        self._failure: BaseException | None = None
+        self.ticks = 0
+        self.missed_reads = 0
+        self.writes = 0
+        self.reads = 0
+
+    # -- lifecycle ----------------------------------------------------------------------------
+
+    @property
+    def running(self) -> bool:
+        return self._task is not None and not self._task.done()
+
+    def start(self) -> None:
+        """Start the loop task on the running event loop."""
+        if self._task is not None:
+            raise RuntimeError("a ControlLoop can be started once")
+        loop = asyncio.get_running_loop()
+        self._task = loop.create_task(self._run(), name="hexa-control-loop")
+
+    async def stop(self) -> None:
+        """Stop after the tick in progress (if any); waiters get ``CancelledError``. Idempotent.
+
+        Re-raises the loop's failure (e.g. :class:`SafeStop`) if it died of one.
+        """
+        task = self._task
+        if task is not None and not task.done():
+            task.cancel()
+            await asyncio.wait({task})
+        self._cancel_waiters()
+        if self._failure is not None:
+            raise self._failure
+
+    async def __aenter__(self) -> ControlLoop:
+        self.start()
+        return self
+
+    async def __aexit__(self, exc_type: object, exc: BaseException | None, tb: object) -> None:
+        if exc is None:
+            await self.stop()
+            return
+        with contextlib.suppress(Exception):  # the caller's exception wins
+            await self.stop()
+
+    def failure(self) -> BaseException | None:
+        """Why the loop ended on its own (``None`` while it runs or after a clean stop)."""
+        return self._failure
+
+    async def wait_failed(self) -> BaseException:
+        """Wait until the loop dies of an error and return it (for a supervisor task)."""
+        if self._task is None:
+            raise RuntimeError("control loop not started")
+        await asyncio.wait({self._task})
+        if self._failure is None:
+            raise asyncio.CancelledError
+        return self._failure
+
+    # -- the coroutines' side -----------------------------------------------------------------
+
+    async def next_tick(self, read: Iterable[int] = ()) -> Tick:
+        """Wait for the next tick to start and finish; ``read`` joins its read set.
+
+        Cancelling one waiter never disturbs the others. Raises the loop's failure (e.g.
+        :class:`SafeStop`) if it died, ``RuntimeError`` if it is not running.
+        """
+        if self._failure is not None:
+            raise self._failure
+        if not self.running:
+            raise RuntimeError("control loop not running")
+        self._reads.update(read)
+        waiter: asyncio.Future[Tick] = asyncio.get_running_loop().create_future()
+        self._waiters.append(waiter)
+        try:
+            return await waiter
+        finally:
+            if waiter in self._waiters:
+                self._waiters.remove(waiter)
+
+    async def ticks_for(self, duration_s: float) -> int:
+        """Wait ``duration_s`` worth of ticks (at least one); returns how many."""
+        n = max(1, round(duration_s / self.period_s))
+        for _ in range(n):
+            await self.next_tick()
+        return n
+
+    def add_listener(self, listener: TickListener) -> Callable[[], None]:
+        """Call ``listener(tick)`` after every tick; returns a function that removes it."""
+        self._listeners.append(listener)
+        return lambda: self._listeners.remove(listener) if listener in self._listeners else None
+
+    # -- measurements -------------------------------------------------------------------------
+
+    @property
+    def overruns(self) -> int:
+        """Ticks whose work did not fit in the period (the schedule restarted from then)."""
+        return self._ticker.overruns
+
+    def median_period_s(self) -> float | None:
+        """Median achieved period between tick starts, ``None`` before two ticks."""
+        return statistics.median(self._periods) if self._periods else None
+
+    # -- the loop -----------------------------------------------------------------------------
+
+    async def _run(self) -> None:
+        try:
+            while True:
+                await self._ticker.tick()
+                await self._one_tick()
+                await asyncio.sleep(0)  # let the woken coroutines command the next tick
+        except Exception as exc:  # kept for stop() and the waiters, not left in the task
+            self._failure = exc
+            waiters, self._waiters = self._waiters, []
+            for waiter in waiters:
+                if not waiter.done():
+                    waiter.set_exception(exc)
+
+    async def _one_tick(self) -> None:
+        start = clock.now()
+        self._note_period(start)
+        waiters, reads = self._waiters, self._reads
+        self._waiters, self._reads = [], set()
+        try:
+            tick = await self._exchange(start, reads)
+        except BaseException:
+            self._waiters = waiters + self._waiters  # failed or cancelled with the others
+            raise
+        for waiter in waiters:
+            if not waiter.done():
+                waiter.set_result(tick)
+        for listener in tuple(self._listeners):
+            listener(tick)
+
+    async def _exchange(self, start: float, reads: set[int]) -> Tick:
+        written = self.joints.changed()
+        if written:
+            await self.bus.sync_write(self._goal_register, written)
+            self.joints.mark_written(written)
+            self.writes += 1
+        positions: dict[int, int] = {}
+        for sid in sorted(reads):
+            value = await self._read(sid)
+            if value is not None:
+                positions[sid] = value
+        tick = Tick(self.ticks, start, written, positions, clock.now())
+        self.ticks += 1
+        return tick
+
+    async def _read(self, sid: int) -> int | None:
+        try:
+            value = await self.bus.read(sid, self._position_register)
+        except (BusTimeout, CorruptReply) as exc:
+            self.missed_reads += 1
+            missed = self._missed.get(sid, 0) + 1
+            self._missed[sid] = missed
+            persistent = missed >= self.max_missed_reads
+            self._fault(sid, exc, persistent)
+            if persistent:
+                leg = self.joints.row(sid).leg
+                raise SafeStop(
+                    f"servo {sid} ({leg}.{self.joints.row(sid).joint}): {missed} reads "
+                    f"in a row failed: {exc}",
+                    servo_id=sid,
+                    leg=leg,
+                ) from exc
+            return None
+        self._missed.pop(sid, None)
+        self.reads += 1
+        self.joints.record(sid, value, clock.now())
+        return value
+
+    def _fault(self, sid: int, exc: Exception, persistent: bool) -> None:
+        if self.events is None or self.events.closed:
+            return
+        row = self.joints.row(sid)
+        kind: FaultKind = "timeout" if isinstance(exc, BusTimeout) else "corrupt"
+        self.events.publish(
+            Fault(
+                time=clock.now(), kind=kind, servo_id=sid, leg=row.leg,
+                message=str(exc), persistent=persistent,
+            )
+        )
+
+    def _note_period(self, start: float) -> None:
+        if self._last_start is not None:
+            self._periods.append(start - self._last_start)
+            if len(self._periods) >= MAX_PERIOD_SAMPLES:
+                del self._periods[::2]
+        self._last_start = start
+
+    def _cancel_waiters(self) -> None:
+        waiters, self._waiters = self._waiters, []
+        for waiter in waiters:
+            if not waiter.done():
+                waiter.cancel()
