@@ -1,0 +1,259 @@
+"""The AX-12A's dynamics, vectorised over all servos of a robot: one model for emulator and twin.
+
+Everything works in *tick space*: positions in ticks, speeds in ticks/s, and the signed drive
+positive toward larger ticks (counter-clockwise, CCW). Per physics step the position controller
+turns each servo's error into a PWM duty (:meth:`AX12Bank.control`):
+
+* ``e = set point − position``; a position below the set point (on its CW side) is judged by
+  the CW compliance margin and slope, one above it by the CCW pair;
+* no drive while ``|e| ≤ margin``; from there over ``slope`` ticks the duty rises linearly from
+  Punch to Torque Limit; beyond, it stays at Torque Limit (all as fractions of 1023);
+* the set point moves toward the goal at Moving Speed (0: jumps, no cap); torque off → no drive.
+
+The motor turns the duty into output torque along its speed–torque line,
+
+    τ = stall · (V / 12) · duty − (stall / ω₀) · ω − friction,
+
+with stall 1.5 N·m and ω₀ = 59 rpm at 12 V. The ω term (back-EMF) is a viscous damping: the twin
+gives it to MuJoCo as joint damping, integrated implicitly, so only ``stall·V/12·duty`` is
+computed here (:attr:`AX12Bank.drive_torque`). Under a steady load τ_L at standstill the duty
+settles where it balances the load, hence a position error ``margin + slope · (τ_L/τ_max −
+punch) / (limit − punch)``: proportional to the load, the effect contact detection reads.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hexa.config.sim import ServoModelConfig
+
+F64 = NDArray[np.float64]
+Buffer = bytes | bytearray | memoryview
+"""A servo's control-table image (``EmulatedServo.memory``)."""
+FULL_SCALE = 1023.0
+"""PWM duty, Punch, Torque Limit and Present Load are fractions of this."""
+TICKS_PER_RAD = 1023.0 / math.radians(300.0)
+SPEED_UNIT_TICKS = 0.111 * 6.0 * 1023.0 / 300.0
+"""One unit of Moving Speed / Present Speed (0.111 rpm) in ticks/s."""
+DIRECTION_BIT = 0x400
+MOVING_THRESHOLD = 10.0
+"""Shaft speed above which the Moving register reads 1 [ticks/s]."""
+
+# Control-table addresses the controller depends on (AX-12A).
+_CW_LIMIT, _CCW_LIMIT, _TEMP_LIMIT = 6, 8, 11
+_TORQUE_ENABLE, _CW_MARGIN, _CCW_MARGIN, _CW_SLOPE, _CCW_SLOPE = 24, 26, 27, 28, 29
+_GOAL, _SPEED, _TORQUE_LIMIT, _PUNCH = 30, 32, 34, 48
+CONTROL_RANGES = (range(6, 12), range(24, 36), range(48, 50))
+"""Register ranges whose writes change the controller (see :meth:`AX12Bank.on_write`)."""
+
+
+def quantize_slope(value: int | NDArray[np.int64]) -> NDArray[np.float64]:
+    """Effective compliance slope in ticks: 0–3→2, 4–7→4, …, 64–127→64, 128–254→128."""
+    v = np.clip(np.asarray(value, dtype=np.int64), 2, 255)
+    return np.asarray(2.0 ** np.floor(np.log2(v)), dtype=np.float64).clip(2, 128)
+
+
+def _u16(memory: Buffer, address: int) -> int:
+    view = memoryview(memory)
+    return int(view[address]) | int(view[address + 1]) << 8
+
+
+class AX12Bank:
+    """Controller settings and state of ``n`` AX-12As as numpy arrays, stepped all at once.
+
+    Settings are loaded from each servo's control-table image with :meth:`load` (all of it) or
+    :meth:`on_write` (only what a write touched; the common goal/speed writes are a fast path).
+    """
+
+    def __init__(self, n: int, dt: float, params: ServoModelConfig | None = None) -> None:
+        self.n = n
+        self.dt = dt
+        """Control period: :meth:`control` is called once per ``dt`` of simulated time."""
+        self.params = p = params or ServoModelConfig()
+        self.drive_torque = p.drive_torque
+        """Output torque at full duty and standstill [N·m]."""
+        self.damping = p.back_emf_damping
+        """Back-EMF damping while driven [N·m·s/rad] (stall / ω₀)."""
+        self.no_load = p.no_load_speed * p.supply_voltage / 12.0 * TICKS_PER_RAD
+        """No-load speed at the supply voltage [ticks/s]."""
+        z = np.zeros(n)
+        self.goal, self.setpoint = z.copy(), z.copy()
+        self.speed_cap = np.full(n, np.inf)
+        """Set-point rate [ticks/s] from Moving Speed; inf when Moving Speed is 0."""
+        self._step_hi = np.full(n, np.inf)
+        self._step_lo = np.full(n, -np.inf)
+        self.margin_cw, self.margin_ccw = np.ones(n), np.ones(n)
+        self.slope_cw, self.slope_ccw = np.full(n, 32.0), np.full(n, 32.0)
+        self.punch, self.limit = np.full(n, 32 / FULL_SCALE), np.ones(n)
+        self.cw_limit, self.ccw_limit = z.copy(), np.full(n, FULL_SCALE)
+        self.temp_limit = np.full(n, 70.0)
+        self.enabled = np.zeros(n, dtype=bool)
+        """Torque Enable on and Torque Limit > 0: the motor is driven (and back-EMF damps)."""
+        self.wheel = np.zeros(n, dtype=bool)
+        self.wheel_duty = z.copy()
+        self.duty = z.copy()
+        """Signed PWM duty of the last :meth:`control` call, −1..1, + toward larger ticks."""
+        self.temperature = np.full(n, p.ambient_temperature + 7.0)
+        self._idle = np.ones(n, dtype=bool)
+        self._driven = np.zeros(n)
+        """``enabled`` as 0.0 / 1.0, to multiply the duty with."""
+        self._gain_cw, self._gain_ccw = z.copy(), z.copy()
+        """(Torque Limit − Punch) / slope: duty per tick of error past the margin."""
+        self._any_wheel = False
+        self._profiled = False
+        """Some Moving Speed caps the set point's travel: track it step by step."""
+        self._symmetric = True
+        """CW and CCW margins and slopes are equal for every servo (the usual case)."""
+        self._e, self._a = z.copy(), z.copy()
+        self._m, self._g = z.copy(), z.copy()
+        self._cw = np.zeros(n, dtype=bool)
+        self._live = np.zeros(n, dtype=bool)
+        self._block = np.zeros((n, 8), dtype=np.uint8)
+        self._block[:, 6] = min(255, round(p.supply_voltage * 10))
+        self._words = np.zeros((n, 3), dtype="<u2")
+
+    # -- settings ---------------------------------------------------------------------------
+
+    def load(self, i: int, memory: Buffer) -> None:
+        """Take every controller setting of servo ``i`` from its control-table image."""
+        view = memoryview(memory)
+        self.cw_limit[i] = _u16(view, _CW_LIMIT)
+        self.ccw_limit[i] = _u16(view, _CCW_LIMIT)
+        self.temp_limit[i] = view[_TEMP_LIMIT]
+        self.margin_cw[i] = view[_CW_MARGIN]
+        self.margin_ccw[i] = view[_CCW_MARGIN]
+        self.slope_cw[i] = quantize_slope(view[_CW_SLOPE])
+        self.slope_ccw[i] = quantize_slope(view[_CCW_SLOPE])
+        self.limit[i] = _u16(view, _TORQUE_LIMIT) / FULL_SCALE
+        self.punch[i] = min(_u16(view, _PUNCH) / FULL_SCALE, self.limit[i])
+        self.enabled[i] = bool(view[_TORQUE_ENABLE]) and self.limit[i] > 0
+        self.wheel[i] = self.cw_limit[i] == 0 and self.ccw_limit[i] == 0
+        span = self.limit[i] - self.punch[i]
+        self._gain_cw[i] = span / self.slope_cw[i]
+        self._gain_ccw[i] = span / self.slope_ccw[i]
+        self._any_wheel = bool(self.wheel.any())
+        self._symmetric = bool(
+            np.array_equal(self.margin_cw, self.margin_ccw)
+            and np.array_equal(self._gain_cw, self._gain_ccw)
+        )
+        self._driven = self.enabled.astype(np.float64)
+        self._idle = ~self.enabled
+        self._load_motion(i, view)
+
+    def _load_motion(self, i: int, view: memoryview) -> None:
+        goal, speed = _u16(view, _GOAL), _u16(view, _SPEED)
+        if self.wheel[i]:
+            magnitude = (speed & (DIRECTION_BIT - 1)) / FULL_SCALE
+            self.wheel_duty[i] = -magnitude if speed & DIRECTION_BIT else magnitude
+            self.speed_cap[i] = np.inf
+        else:
+            self.goal[i] = min(max(goal, self.cw_limit[i]), self.ccw_limit[i])
+            self.speed_cap[i] = speed * SPEED_UNIT_TICKS if speed else np.inf
+        self._step_hi[i] = self.speed_cap[i] * self.dt
+        self._step_lo[i] = -self._step_hi[i]
+        self._profiled = bool(np.isfinite(self.speed_cap).any())
+        if not self._profiled:
+            np.copyto(self.setpoint, self.goal)
+
+    def on_write(self, i: int, memory: Buffer, address: int, length: int) -> bool:
+        """Update servo ``i`` after registers ``address..+length`` changed; return True when
+        its torque state (:attr:`enabled`) changed."""
+        if address == _GOAL and length in (2, 4) and not self.wheel[i]:
+            self._load_motion(i, memoryview(memory))
+            return False
+        end = address + length
+        if not any(address < r.stop and r.start < end for r in CONTROL_RANGES):
+            return False
+        was = bool(self.enabled[i])
+        self.load(i, memory)
+        return was != bool(self.enabled[i])
+
+    def hold(self, i: int, position: float) -> None:
+        """Start servo ``i``'s set point from ``position`` (torque just enabled): it then
+        travels to the goal at Moving Speed (at once when Moving Speed is 0)."""
+        self.setpoint[i] = position if self._profiled else self.goal[i]
+
+    # -- control ----------------------------------------------------------------------------
+
+    def control(self, position: F64) -> F64:
+        """Signed duty of every servo for shaft ``position`` [ticks]; advances the set points
+        by one :attr:`dt`. Allocates nothing: it runs every physics step."""
+        e, a, duty = self._e, self._a, self.duty
+        if self._profiled:
+            sp = self.setpoint
+            np.copyto(sp, position, where=self._idle)
+            np.subtract(self.goal, sp, out=e)
+            np.clip(e, self._step_lo, self._step_hi, out=e)
+            sp += e
+            np.subtract(sp, position, out=e)
+        else:
+            np.subtract(self.goal, position, out=e)
+        np.abs(e, out=a)
+        if self._symmetric:
+            a -= self.margin_ccw
+            np.multiply(a, self._gain_ccw, out=duty)
+        else:
+            np.greater(e, 0.0, out=self._cw)
+            m, g = self._m, self._g
+            np.copyto(m, self.margin_ccw)
+            np.copyto(m, self.margin_cw, where=self._cw)
+            np.copyto(g, self._gain_ccw)
+            np.copyto(g, self._gain_cw, where=self._cw)
+            a -= m
+            np.multiply(a, g, out=duty)
+        duty += self.punch
+        np.minimum(duty, self.limit, out=duty)
+        np.greater(a, 0.0, out=self._live)
+        duty *= self._live
+        np.copysign(duty, e, out=duty)
+        if self._any_wheel:
+            np.copyto(duty, self.wheel_duty, where=self.wheel)
+        duty *= self._driven
+        return duty
+
+    def settled(self) -> bool:
+        """True when no driven servo's set point is still travelling toward its goal."""
+        return not bool(((self.setpoint != self.goal) & self.enabled & ~self.wheel).any())
+
+    def load_fraction(self, speed: F64) -> F64:
+        """Present Load as a signed fraction: net motor torque over full-duty torque, from the
+        duty and the shaft ``speed`` [ticks/s] (+ toward larger ticks)."""
+        load = self.duty - speed / self.no_load * self.enabled
+        return np.clip(load, -1.0, 1.0, out=load)
+
+    def heat(self, speed: F64, dt: float) -> None:
+        """Advance the winding temperature by ``dt`` from the current drawn now."""
+        p = self.params
+        resistance = 12.0 / p.stall_current
+        current = p.stall_current * p.supply_voltage / 12.0 * self.load_fraction(speed)
+        power = current * current * resistance
+        rise = self.temperature - p.ambient_temperature
+        self.temperature += dt * (power - rise / p.thermal_resistance) / p.thermal_capacity
+
+
+    def status_block(self, position: F64, speed: F64) -> NDArray[np.uint8]:
+        """Control-table bytes 36–43 of every servo, one row each: Present Position, Speed,
+        Load, Voltage, Temperature — for the shaft models to copy into the servos' memory.
+        The array is reused by the next call."""
+        words, block = self._words, self._block
+        words[:, 0] = np.clip(np.rint(position), 0, FULL_SCALE)
+        words[:, 1] = encode_signed(speed, 1.0 / SPEED_UNIT_TICKS)
+        words[:, 2] = encode_signed(self.load_fraction(speed), FULL_SCALE)
+        block[:, :6] = words.view(np.uint8)
+        block[:, 7] = np.clip(np.rint(self.temperature), 0, 255)
+        return block
+
+    def moving(self, speed: F64) -> NDArray[np.bool_]:
+        """The Moving register: the shaft turns, or the set point is still travelling."""
+        travelling = (self.setpoint != self.goal) & self.enabled
+        return np.asarray((np.abs(speed) > MOVING_THRESHOLD) | travelling, dtype=np.bool_)
+
+
+def encode_signed(value: F64, scale: float) -> NDArray[np.int64]:
+    """AX-12A sign-magnitude words: ``round(|value| · scale)`` in bits 0–9, bit 10 if negative
+    (clockwise)."""
+    magnitude = np.minimum(np.rint(np.abs(value) * scale), FULL_SCALE).astype(np.int64)
+    return magnitude | np.where(value < 0, DIRECTION_BIT, 0)

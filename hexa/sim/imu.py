@@ -1,0 +1,90 @@
+"""The trunk IMU: samples taken inside the physics stepping at exact multiples of its period
+(400 Hz like the paper's XSens unit), kept in a ring buffer the telemetry drains.
+
+Each sample holds the trunk orientation (quaternion, as roll and pitch when drained), the gyro
+(rad/s) and the accelerometer (m/s², *specific force* in the IMU frame: it reads +9.81 on z at
+rest, as a real accelerometer does).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+F64 = NDArray[np.float64]
+_WIDTH = 11  # t, quat (w, x, y, z), gyro xyz, acc xyz
+
+
+@dataclass(frozen=True, slots=True)
+class ImuSamples:
+    """A batch of IMU samples, oldest first; arrays of equal length."""
+
+    t: F64
+    """Simulated time of each sample [s]."""
+    roll: F64
+    """Rotation about the trunk's x axis [rad]."""
+    pitch: F64
+    """Rotation about the trunk's y axis [rad] (positive nose down)."""
+    gyro: F64
+    """Angular velocity in the IMU frame, shape (n, 3) [rad/s]."""
+    acc: F64
+    """Specific force in the IMU frame, shape (n, 3) [m/s²]."""
+    quat: F64
+    """Orientation quaternions (w, x, y, z), shape (n, 4)."""
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def roll_pitch(quat: F64) -> tuple[F64, F64]:
+    """Roll and pitch [rad] (ZYX Euler angles) of quaternions (w, x, y, z), shape (n, 4)."""
+    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    return roll, pitch
+
+
+class ImuBuffer:
+    """A fixed-capacity ring of raw samples; the oldest are overwritten (and counted in
+    :attr:`dropped`) when nobody drains it."""
+
+    def __init__(self, capacity: int = 8192) -> None:
+        if capacity < 1:
+            raise ValueError(f"capacity must be positive, got {capacity}")
+        self._rows = np.zeros((capacity, _WIDTH))
+        self._start = 0
+        self._count = 0
+        self.dropped = 0
+        """Samples overwritten before being drained."""
+
+    def __len__(self) -> int:
+        return self._count
+
+    def record(self, t: float, quat: F64, gyro: F64, acc: F64) -> None:
+        """Store one sample (copies the values)."""
+        capacity = len(self._rows)
+        index = (self._start + self._count) % capacity
+        if self._count == capacity:
+            self._start = (self._start + 1) % capacity
+            self.dropped += 1
+        else:
+            self._count += 1
+        row = self._rows[index]
+        row[0] = t
+        row[1:5] = quat
+        row[5:8] = gyro
+        row[8:11] = acc
+
+    def clear(self) -> None:
+        self._start = self._count = 0
+
+    def drain(self) -> ImuSamples:
+        """Every sample recorded since the last drain, oldest first; empties the buffer."""
+        order = (self._start + np.arange(self._count)) % len(self._rows)
+        rows = self._rows[order]
+        self.clear()
+        quat = rows[:, 1:5]
+        roll, pitch = roll_pitch(quat)
+        return ImuSamples(rows[:, 0], roll, pitch, rows[:, 5:8], rows[:, 8:11], quat)

@@ -1,0 +1,245 @@
+"""The robot's MuJoCo model, built in code (``mujoco.MjSpec``) from a RobotDescription.
+
+A box trunk carries six yaw–pitch–pitch legs. Body frames follow the description: each coxa
+body sits at its mount turned by ``mount_yaw_deg``; at joint angle 0 every link points along
+its body's +x; the coxa turns about +z, femur and tibia about −y so that positive angles raise
+the foot. Joint ranges come from the servos' tick limits. The 18 AX-12As are 54.6 g boxes at
+their joints (coxa servos on the trunk, femur servos on the coxa, tibia servos on the femur).
+Each joint has a motor actuator (torque = ctrl) plus the gearbox's armature and friction; the
+back-EMF damping is set per joint by the world when torque is on.
+
+Names: body/joint/actuator ``{leg}_{coxa|femur|tibia}``, foot geom ``{leg}_foot``, trunk body and
+geom ``trunk``, site ``imu`` with sensors ``imu_quat``, ``imu_gyro``, ``imu_acc``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hexa.config.robot import CENTER_TICK, TICK_RAD, RobotDescription
+from hexa.config.sim import SimConfig
+from hexa.kinematics import BodyKinematics
+from hexa.sim.terrain import ROBOT_CONAFFINITY, ROBOT_CONTYPE, Spawn, Terrain, yaw_quat
+
+JOINTS = ("coxa", "femur", "tibia")
+SERVO_BOX = (0.016, 0.025, 0.020)
+"""Half sizes of an AX-12A case [m] (32 × 50 × 40 mm)."""
+FOOT_MASS = 0.005
+"""Part of the tibia's mass in its foot sphere [kg]."""
+CONTACT_SOLREF = (0.004, 1.0)
+"""Stiff foot contacts: a 4 ms time constant (MuJoCo's default 20 ms lets the feet sink)."""
+SPAWN_CLEARANCE = 0.002
+"""Feet start this far above the highest ground under them [m]."""
+LINK_RGBA = (0.2, 0.2, 0.22, 1.0)
+SERVO_RGBA = (0.1, 0.1, 0.1, 1.0)
+FOOT_RGBA = (0.15, 0.15, 0.6, 1.0)
+
+
+@dataclass(frozen=True, slots=True)
+class RobotModel:
+    """A compiled model and where its parts are (indices into MjModel/MjData arrays)."""
+
+    model: mujoco.MjModel
+    joint_names: tuple[str, ...]
+    """Joints in servo order: legs in description order, coxa, femur, tibia."""
+    servo_ids: tuple[int, ...]
+    legs: tuple[str, ...]
+    qpos: slice
+    """The 18 hinge joints' qpos entries (contiguous, servo order)."""
+    dof: slice
+    tick_zero: NDArray[np.float64]
+    """Tick at joint angle 0 (512 + offset), per servo."""
+    tick_sign: NDArray[np.float64]
+    """Servo direction (+1 / −1) per servo: tick = zero + sign · angle / TICK_RAD."""
+    foot_geoms: tuple[int, ...]
+    robot_geoms: NDArray[np.bool_]
+    """Per geom: True when it belongs to the robot."""
+    trunk_body: int
+    trunk_geom: int
+    fixed_trunk: bool
+    imu_quat: slice
+    imu_gyro: slice
+    imu_acc: slice
+
+    def ticks(self, qpos: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Servo positions [ticks] for the joint angles in ``qpos[self.qpos]``."""
+        return self.tick_zero + self.tick_sign * qpos[self.qpos] / TICK_RAD
+
+    def angles(self, ticks: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Joint angles [rad] for servo positions [ticks]."""
+        return (np.asarray(ticks, dtype=np.float64) - self.tick_zero) * self.tick_sign * TICK_RAD
+
+
+def _robot_geom(body: mujoco.MjsBody, collide: bool, **kwargs: object) -> mujoco.MjsGeom:
+    geom = body.add_geom(**kwargs)
+    if collide:
+        geom.contype, geom.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
+        geom.solref = list(CONTACT_SOLREF)
+    else:
+        geom.contype = geom.conaffinity = 0
+    return geom
+
+
+def _servo_box(
+    body: mujoco.MjsBody, name: str, pos: tuple[float, float, float], mass: float
+) -> None:
+    _robot_geom(
+        body, False, name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(SERVO_BOX),
+        pos=list(pos), mass=mass, rgba=list(SERVO_RGBA),
+    )
+
+
+def _add_leg(trunk: mujoco.MjsBody, robot: RobotDescription, index: int, sim: SimConfig) -> None:
+    leg, links = robot.legs[index], robot.links
+    servo = sim.servo
+    body = trunk
+    lengths = (links.coxa_length, links.femur_length, links.tibia_length)
+    masses = (links.coxa_mass, links.femur_mass, links.tibia_mass - FOOT_MASS)
+    radii = (0.012, 0.010, 0.006)
+    pos: tuple[float, float, float] = leg.mount
+    quat = yaw_quat(math.radians(leg.mount_yaw_deg))
+    _servo_box(trunk, f"{leg.name}_coxa_servo", leg.mount, robot.servo_mass)
+    for j, joint in enumerate(JOINTS):
+        name = f"{leg.name}_{joint}"
+        body = body.add_body(name=name, pos=list(pos), quat=list(quat))
+        js = leg.servos[j]
+        lo, hi = sorted((js.angle(js.min_tick), js.angle(js.max_tick)))
+        body.add_joint(
+            name=name, type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[0.0, 0.0, 1.0] if joint == "coxa" else [0.0, -1.0, 0.0],
+            range=[lo, hi], limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            armature=servo.armature, frictionloss=servo.coulomb_friction,
+            damping=servo.viscous_friction,
+        )
+        end = lengths[j] - (links.foot_radius if joint == "tibia" else 0.0)
+        _robot_geom(
+            body, joint == "tibia", name=f"{name}_link", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[0.0, 0.0, 0.0, end, 0.0, 0.0], size=[radii[j], 0, 0], mass=masses[j],
+            rgba=list(LINK_RGBA),
+        )
+        if joint != "tibia":
+            _servo_box(body, f"{leg.name}_{JOINTS[j + 1]}_servo", (lengths[j], 0, 0),
+                       robot.servo_mass)
+        pos, quat = (lengths[j], 0.0, 0.0), (1.0, 0.0, 0.0, 0.0)
+    foot = _robot_geom(
+        body, True, name=f"{leg.name}_foot", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[links.foot_radius, 0, 0], pos=[links.tibia_length - links.foot_radius, 0, 0],
+        mass=FOOT_MASS, rgba=list(FOOT_RGBA),
+    )
+    foot.friction = [links.foot_friction, 0.005, 0.0001]
+
+
+def _add_trunk(spec: mujoco.MjSpec, robot: RobotDescription, spawn: Spawn, z: float,
+               fixed: bool) -> mujoco.MjsBody:
+    trunk = spec.worldbody.add_body(
+        name="trunk", pos=[spawn.x, spawn.y, z], quat=list(yaw_quat(spawn.yaw))
+    )
+    if not fixed:
+        trunk.add_freejoint(name="trunk")
+    sx, sy, sz = robot.trunk.size
+    _robot_geom(
+        trunk, True, name="trunk", type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[sx / 2, sy / 2, sz / 2], mass=robot.trunk.mass, rgba=[0.3, 0.35, 0.4, 1.0],
+    )
+    trunk.add_site(name="imu", pos=[0.0, 0.0, sz / 2], size=[0.01, 0, 0])
+    return trunk
+
+
+def _add_sensors(spec: mujoco.MjSpec) -> None:
+    site = mujoco.mjtObj.mjOBJ_SITE
+    for name, kind in (
+        ("imu_quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT),
+        ("imu_gyro", mujoco.mjtSensor.mjSENS_GYRO),
+        ("imu_acc", mujoco.mjtSensor.mjSENS_ACCELEROMETER),
+    ):
+        spec.add_sensor(name=name, type=kind, objtype=site, objname="imu")
+
+
+def spawn_height(robot: RobotDescription, terrain: Terrain) -> float:
+    """Trunk centre height at the spawn: the terrain's, or the stance height above the highest
+    ground under the stance feet (plus a small clearance). Call after ``terrain.build``."""
+    spawn = terrain.spawn(robot)
+    if spawn.z is not None:
+        return spawn.z
+    c, s = math.cos(spawn.yaw), math.sin(spawn.yaw)
+    ground = 0.0
+    for fx, fy, _ in BodyKinematics(robot).stance_feet().values():
+        x, y = spawn.x + c * fx - s * fy, spawn.y + s * fx + c * fy
+        ground = max(ground, terrain.height_at(x, y))
+    return ground + robot.stance.height + SPAWN_CLEARANCE
+
+
+def build_spec(robot: RobotDescription, sim: SimConfig, terrain: Terrain) -> mujoco.MjSpec:
+    """The robot on ``terrain`` (built with an rng seeded from ``sim.seed``) as an editable
+    spec, the trunk at the terrain's spawn pose (:func:`spawn_height`)."""
+    spec = mujoco.MjSpec()
+    spec.modelname = robot.name
+    spec.compiler.degree = False
+    spec.option.timestep = sim.physics_dt
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    terrain.build(spec, robot, np.random.default_rng(sim.seed))
+    spawn = terrain.spawn(robot)
+    z = spawn_height(robot, terrain)
+    trunk = _add_trunk(spec, robot, spawn, z, terrain.fixed_trunk)
+    for index, leg in enumerate(robot.legs):
+        _add_leg(trunk, robot, index, sim)
+        for joint in JOINTS:
+            name = f"{leg.name}_{joint}"
+            spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    _add_sensors(spec)
+    return spec
+
+
+def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
+    sensor = model.sensor(name)
+    start = int(sensor.adr[0])
+    return slice(start, start + int(sensor.dim[0]))
+
+
+def compile_model(robot: RobotDescription, sim: SimConfig, terrain: Terrain) -> RobotModel:
+    """Build and compile the model; see :func:`build_spec`."""
+    model = build_spec(robot, sim, terrain).compile()
+    names = tuple(f"{leg.name}_{j}" for leg in robot.legs for j in JOINTS)
+    qadr = [int(model.joint(n).qposadr[0]) for n in names]
+    dadr = [int(model.joint(n).dofadr[0]) for n in names]
+    if qadr != list(range(qadr[0], qadr[0] + len(qadr))) or dadr != list(
+        range(dadr[0], dadr[0] + len(dadr))
+    ):
+        raise AssertionError("hinge joints are not contiguous in qpos/dof")
+    servos = [s for leg in robot.legs for s in leg.servos]
+    trunk_body = int(model.body("trunk").id)
+    robot_geoms = np.array(
+        [_descends(model, int(model.geom_bodyid[g]), trunk_body) for g in range(model.ngeom)],
+        dtype=bool,
+    )
+    return RobotModel(
+        model=model,
+        joint_names=names,
+        servo_ids=tuple(s.id for s in servos),
+        legs=tuple(leg.name for leg in robot.legs),
+        qpos=slice(qadr[0], qadr[0] + len(qadr)),
+        dof=slice(dadr[0], dadr[0] + len(dadr)),
+        tick_zero=np.array([CENTER_TICK + s.offset for s in servos], dtype=np.float64),
+        tick_sign=np.array([float(s.direction) for s in servos]),
+        foot_geoms=tuple(int(model.geom(f"{leg.name}_foot").id) for leg in robot.legs),
+        robot_geoms=robot_geoms,
+        trunk_body=trunk_body,
+        trunk_geom=int(model.geom("trunk").id),
+        fixed_trunk=terrain.fixed_trunk,
+        imu_quat=_sensor_slice(model, "imu_quat"),
+        imu_gyro=_sensor_slice(model, "imu_gyro"),
+        imu_acc=_sensor_slice(model, "imu_acc"),
+    )
+
+
+def _descends(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+    while body > 0:
+        if body == ancestor:
+            return True
+        body = int(model.body_parentid[body])
+    return False

@@ -1,0 +1,109 @@
+"""The digital twin: the World's physics behind 18 emulated AX-12As on one bus.
+
+:class:`TwinShaft` is the emulator's ``ShaftModel`` over a :class:`~hexa.sim.world.World`:
+``refresh(now)`` advances the physics to ``now`` and copies the measured registers into the
+servos; ``on_write`` hands changed registers to the servo bank. :class:`Twin` assembles World,
+servos and chain, stands the robot in its stance (torque on, settled), and offers a loopback
+transport plus the ``advance`` callback for :class:`~hexa.sim.virtual_time.VirtualTimeLoop`::
+
+    twin = Twin(robot, sim)
+    async def main():
+        async with Bus(twin.transport()) as bus: ...
+    run_virtual(main(), advance=twin.advance)
+"""
+
+from __future__ import annotations
+
+from hexa.config.robot import RobotDescription
+from hexa.config.sim import SimConfig
+from hexa.emulator.chain import ServoChain
+from hexa.emulator.servo import EmulatedServo
+from hexa.protocol.control_table import register_from_baud
+from hexa.servo.shaft import StatusPublisher
+from hexa.sim.terrain import Terrain
+from hexa.sim.world import World
+from hexa.transports.loopback import LoopbackTransport
+
+
+class TwinShaft:
+    """Moves ``servos`` (servo order of ``world``) with the world's physics."""
+
+    def __init__(self, world: World, servos: list[EmulatedServo]) -> None:
+        if len(servos) != world.bank.n:
+            raise ValueError(f"{len(servos)} servos for a world of {world.bank.n} joints")
+        self.world = world
+        self.servos = servos
+        self._index = {id(s): i for i, s in enumerate(servos)}
+        self._publisher = StatusPublisher(servos, world.bank)
+        self._published = -1
+        for i, servo in enumerate(servos):
+            servo.shaft = self
+            world.bank.load(i, servo.memory)
+            world.bank.hold(i, float(world.positions()[i]))
+        world.update_damping()
+        self.publish()
+
+    def publish(self) -> None:
+        """Copy present position/speed/load/temperature and Moving into the servos."""
+        world = self.world
+        self._publisher.publish(world.positions(), world.speeds())
+        self._published = world.steps
+
+    def refresh(self, now: float) -> None:
+        world = self.world
+        world.advance_to(now)
+        if world.steps != self._published:
+            self.publish()
+
+    def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
+        i = self._index.get(id(servo))
+        if i is None:
+            return
+        bank = self.world.bank
+        if bank.on_write(i, servo.memory, address, length):
+            bank.hold(i, float(self.world.positions()[i]))
+            self.world.update_damping()
+
+
+class Twin:
+    """World + 18 emulated servos (ids from the description) on one chain at ``baudrate``.
+
+    The robot starts standing: servos at their stance ticks with torque on, the physics settled
+    for ``sim.settle_s``, and the clock then reset to 0.
+    """
+
+    def __init__(
+        self,
+        robot: RobotDescription,
+        sim: SimConfig | None = None,
+        terrain: Terrain | None = None,
+        *,
+        baudrate: int = 1_000_000,
+        torque: bool = True,
+    ) -> None:
+        self.robot = robot
+        self.world = world = World(robot, sim, terrain)
+        self.sim = world.sim
+        self.servos: list[EmulatedServo] = []
+        for sid, tick in zip(world.rm.servo_ids, world.stance_ticks.tolist(), strict=True):
+            servo = EmulatedServo(sid, position=round(tick))
+            servo.set("BAUD_RATE", register_from_baud(baudrate))
+            servo.set("TORQUE_ENABLE", int(torque))
+            self.servos.append(servo)
+        self.chain = ServoChain(self.servos, baudrate)
+        self.shaft = TwinShaft(world, self.servos)
+        world.advance_to(self.sim.settle_s)
+        world.reset_clock()
+        self.shaft.publish()
+
+    def servo(self, servo_id: int) -> EmulatedServo:
+        """The emulated servo with ``servo_id``."""
+        return self.chain.servo(servo_id)
+
+    def transport(self, *, wire_timing: bool = True) -> LoopbackTransport:
+        """A loopback transport to the twin's chain (wire-timed on the running loop's clock)."""
+        return LoopbackTransport(self.chain, wire_timing=wire_timing, port="twin")
+
+    def advance(self, t: float) -> None:
+        """Step the physics up to ``t``: the ``advance`` callback of VirtualTimeLoop."""
+        self.world.advance_to(t)

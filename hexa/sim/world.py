@@ -1,0 +1,188 @@
+"""The simulated world: MuJoCo model and data, stepped with the AX-12A law in every step.
+
+:class:`World` owns the physics. Each step reads the 18 joint angles as ticks, runs the servo
+bank's compliance controller (:class:`hexa.servo.ax12.AX12Bank`), applies the drive torques
+through the motor actuators, steps MuJoCo, and records an IMU sample when the step starts on an
+IMU instant. The back-EMF damping sits in ``dof_damping`` (implicit), refreshed when a servo's
+torque switches on or off (:meth:`World.update_damping`). Time is ``steps × physics_dt``, so it
+is exact and a run is reproducible bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hexa.config.robot import RobotDescription
+from hexa.config.sim import SimConfig
+from hexa.kinematics import BodyKinematics
+from hexa.protocol.control_table import AX12A
+from hexa.servo.ax12 import TICKS_PER_RAD, AX12Bank
+from hexa.servo.shaft import HEAT_EVERY
+from hexa.sim.imu import ImuBuffer
+from hexa.sim.model import compile_model
+from hexa.sim.terrain import Terrain, load_terrain
+
+F64 = NDArray[np.float64]
+FALL_TILT = math.radians(45.0)
+
+
+class World:
+    """The robot on its terrain, stepped in fixed physics steps (see the module docstring).
+
+    ``terrain`` defaults to the one ``sim.terrain`` names (through the plugin manager).
+    """
+
+    def __init__(
+        self, robot: RobotDescription, sim: SimConfig | None = None, terrain: Terrain | None = None
+    ) -> None:
+        self.robot = robot
+        self.sim = sim = sim or SimConfig()
+        self.terrain = terrain or load_terrain(sim.terrain.name, sim.terrain.params)
+        self.kinematics = BodyKinematics(robot)
+        self.rm = compile_model(robot, sim, self.terrain)
+        self.model: mujoco.MjModel = self.rm.model
+        self.data = mujoco.MjData(self.model)
+        self.dt = sim.physics_dt
+        self.steps = 0
+        n = len(self.rm.servo_ids)
+        self.bank = AX12Bank(n, self.dt, sim.servo)
+        self.imu = ImuBuffer(sim.imu_buffer)
+        self._decimation = sim.imu_decimation
+        self._q = self.data.qpos[self.rm.qpos]
+        self._qd = self.data.qvel[self.rm.dof]
+        self._scale = self.rm.tick_sign * TICKS_PER_RAD
+        self._pos = self.rm.tick_zero.copy()
+        self._gain = self.rm.tick_sign * self.bank.drive_torque
+        self._imu = (self.rm.imu_quat, self.rm.imu_gyro, self.rm.imu_acc)
+        self.stance_ticks = self._stance_ticks()
+        """Stance set points in servo order."""
+        self.place(self.stance_ticks)
+        self.hold(self.stance_ticks, torque=False)
+
+    # -- set-up -----------------------------------------------------------------------------
+
+    def _stance_ticks(self) -> F64:
+        by_id = self.kinematics.stance_ticks()
+        return np.array([float(by_id[i]) for i in self.rm.servo_ids])
+
+    def place(self, ticks: Sequence[float] | F64) -> None:
+        """Reset the state: trunk at its spawn pose, at rest, joints at ``ticks`` (servo
+        order); set points start there too."""
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        self._q[:] = self.rm.angles(np.asarray(ticks, dtype=np.float64))
+        mujoco.mj_forward(self.model, d)
+        self.bank.setpoint[:] = ticks
+        self.steps = 0
+        self.imu.clear()
+
+    def hold(self, goals: Sequence[float] | F64, *, torque: bool = True) -> None:
+        """Command every servo directly (no bus): goal ticks and torque on/off, datasheet
+        defaults for the rest. For tests and tools; the twin goes through servo registers."""
+        image = AX12A.defaults()
+        for i, goal in enumerate(goals):
+            image[30:32] = round(goal).to_bytes(2, "little")
+            image[24] = int(torque)
+            self.bank.load(i, image)
+            self.bank.hold(i, float(self.positions()[i]))
+        self.update_damping()
+
+    def update_damping(self) -> None:
+        """Joint damping = back-EMF (driven servos) + gearbox viscous friction."""
+        b = self.bank
+        damping = np.where(b.enabled, b.damping, 0.0) + self.sim.servo.viscous_friction
+        self.model.dof_damping[self.rm.dof] = damping
+
+    # -- stepping ---------------------------------------------------------------------------
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since :meth:`place` (or :meth:`reset_clock`)."""
+        return self.steps * self.dt
+
+    def reset_clock(self) -> None:
+        """Call the present instant t = 0 (after settling), keeping the state."""
+        self.steps = 0
+        self.data.time = 0.0
+        self.imu.clear()
+
+    def step(self) -> None:
+        """One physics step with the servo law."""
+        pos = self._pos
+        np.multiply(self._q, self._scale, out=pos)
+        pos += self.rm.tick_zero
+        duty = self.bank.control(pos)
+        np.multiply(duty, self._gain, out=self.data.ctrl)
+        mujoco.mj_step(self.model, self.data)
+        k = self.steps
+        self.steps = k + 1
+        if k % self._decimation == 0:
+            sd = self.data.sensordata
+            q, g, a = self._imu
+            self.imu.record(k * self.dt, sd[q], sd[g], sd[a])
+        if self.steps % HEAT_EVERY == 0:
+            self.bank.heat(self.speeds(), HEAT_EVERY * self.dt)
+
+    def advance_to(self, t: float) -> None:
+        """Step while the world's time is before ``t`` (it ends at most one step past)."""
+        target = math.ceil(t / self.dt - 1e-9)
+        step = self.step
+        for _ in range(target - self.steps):
+            step()
+
+    # -- measurements -----------------------------------------------------------------------
+
+    def positions(self) -> F64:
+        """Servo shaft positions [ticks, unrounded], servo order."""
+        return np.asarray(self.rm.ticks(self.data.qpos), dtype=np.float64)
+
+    def speeds(self) -> F64:
+        """Servo shaft speeds [ticks/s], + toward larger ticks."""
+        return np.asarray(self._qd * self._scale, dtype=np.float64)
+
+    def trunk_position(self) -> F64:
+        return np.array(self.data.xpos[self.rm.trunk_body])
+
+    def trunk_quat(self) -> F64:
+        """Trunk orientation (w, x, y, z)."""
+        return np.array(self.data.xquat[self.rm.trunk_body])
+
+    def tilt(self) -> float:
+        """Angle between the trunk's z axis and the vertical [rad]."""
+        zz = float(self.data.xmat[self.rm.trunk_body][8])
+        return math.acos(max(-1.0, min(1.0, zz)))
+
+    def trunk_height(self) -> float:
+        """Trunk centre above the ground under it [m]."""
+        x, y, z = self.data.xpos[self.rm.trunk_body]
+        return float(z) - self.terrain.height_at(float(x), float(y))
+
+    def _ground_contacts(self) -> list[tuple[int, int]]:
+        """(robot geom, ground geom) of every active contact with the ground."""
+        c, robot = self.data.contact, self.rm.robot_geoms
+        pairs = []
+        for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
+            if robot[g1] != robot[g2]:
+                pairs.append((g1, g2) if robot[g1] else (g2, g1))
+        return pairs
+
+    def foot_contacts(self) -> dict[str, bool]:
+        """Leg name → its foot touches the ground."""
+        touching = {g for g, _ in self._ground_contacts()}
+        return {leg: g in touching for leg, g in zip(self.rm.legs, self.rm.foot_geoms, strict=True)}
+
+    @property
+    def fell(self) -> bool:
+        """The trunk touches the ground or tilts more than 45°."""
+        if self.tilt() > FALL_TILT:
+            return True
+        return any(g == self.rm.trunk_geom for g, _ in self._ground_contacts())
+
+    def servo_index(self) -> Mapping[int, int]:
+        """Servo id → index in the bank's arrays."""
+        return {sid: i for i, sid in enumerate(self.rm.servo_ids)}
