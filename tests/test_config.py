@@ -182,3 +182,12 @@ def test_unknown_plugin_names_name_the_field(tmp_path: Path) -> None:
     assert "backend.sim.terrain.name: unknown terrain 'moon'" in error_of(path, plugins=pm)
     path = write(tmp_path, "plugins: {sinks: [mcap, csv]}\n")
     assert "plugins.sinks[1]: unknown sink 'csv'" in error_of(path, plugins=pm)
+
+
+def test_configuration_doc_is_generated_from_the_models() -> None:
+    from hexa.config.docs import render
+
+    doc = (CONFIG_DIR.parent / "docs" / "configuration.md").read_text()
+    assert doc == render(), "regenerate: python -m hexa.config.docs > docs/configuration.md"
+    for field in ("t_con_ms", "return_delay_us", "corrupt_rate", "physics_dt", "mount_yaw_deg"):
+        assert f"`{field}`" in doc
