@@ -1,0 +1,275 @@
+"""The gait framework: :class:`Gait` schedules phase coroutines per leg, group after group.
+
+A gait cycle walks the gait's *leg order*: a list of groups, each a tuple of legs that swing
+together (tripod: ``(lf, rm, lr), (rf, lm, rr)``; pentapod: one leg a group). For each group:
+
+1. one **swing** coroutine per leg of the group runs concurrently (a task group, so stopping
+   mid-phase cancels them all): **up** by the swing height, **forward** to the new foothold,
+   **down** towards the ground — the swing-down is cut into t_des / t_con steps (paper eq. 1)
+   and each step is handed to :meth:`Gait.on_swing_down_step`, **the seam the adaptive gait
+   overrides** (by default: the run's contact detector if it has one, else nothing);
+2. once every leg of the group has ended its swing, the run's **leveler** moves the trunk over
+   the new footholds with every leg in stance — the body shift that carries the robot forward.
+
+Footholds: a leg swinging once a cycle of ``N`` groups lands where the nominal stance foot will
+be when the trunk has advanced ``(1/2 + 1/(2N))`` of a cycle (``stride_m`` along
+``direction_deg``, ``turn_deg_per_cycle`` of yaw); the shift then advances the trunk by about
+``1/N`` of a cycle, leaving the feet spread evenly fore and aft of their nominal stance. Each
+joint is commanded by one owner: ``swing:<leg>`` during a swing, the leveler during a shift.
+"""
+
+from __future__ import annotations
+
+import abc
+import asyncio
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from hexa.errors import ConfigError, KinematicsError
+from hexa.events import FootStrike, GaitCycle, PhaseChange
+from hexa.gaits.contracts import SwingDown, SwingDownStep, SwingEnd, SwingOutcome, Ticks3
+from hexa.gaits.motion import move_feet
+from hexa.kinematics import BodyPose, Vec3
+
+if TYPE_CHECKING:
+    from hexa.config.models import GaitConfig
+    from hexa.config.robot import RobotDescription
+    from hexa.gaits.context import GaitContext
+
+LegOrder = list[tuple[str, ...]]
+
+
+class Gait(abc.ABC):
+    """Base of every gait plugin: subclasses give :meth:`leg_order`; the rest is overridable.
+
+    Built as the ``hexa_add_gaits`` hook documents: ``Gait(robot=..., gait=..., params=...)``
+    with the robot description, the config's ``gait`` section (t_con, t_des, stride, swing
+    height, direction, turn) and its ``params``. ``params["order"]`` (a list of lists of leg
+    names) replaces the gait's own order. Raises :class:`ConfigError` for an unknown
+    parameter or an order that does not swing every leg exactly once.
+    """
+
+    name: ClassVar[str] = ""
+    default_detector: ClassVar[str | None] = None
+    """Contact detector used unless ``plugins.contact_detector`` names one (None: open loop)."""
+    default_leveler: ClassVar[str] = "equilibrium"
+    """Leveler used unless ``plugins.leveler`` names one."""
+    accepted_params: ClassVar[frozenset[str]] = frozenset({"order"})
+    """Keys allowed in ``gait.params`` (subclasses add theirs)."""
+
+    def __init__(
+        self,
+        *,
+        robot: RobotDescription,
+        gait: GaitConfig,
+        params: Mapping[str, Any] | None = None,
+    ) -> None:
+        self.robot = robot
+        self.gait = gait
+        self.params: Mapping[str, Any] = gait.params if params is None else params
+        for key in self.params:
+            if key not in self.accepted_params:
+                allowed = ", ".join(sorted(self.accepted_params)) or "none"
+                raise ConfigError(
+                    f"unknown parameter of gait {gait.name!r} (allowed: {allowed})",
+                    field=f"gait.params.{key}",
+                )
+        self.order: LegOrder = self._configured_order() or self.leg_order(robot)
+        self._check_order(robot)
+
+    # -- the order ----------------------------------------------------------------------------
+
+    @abc.abstractmethod
+    def leg_order(self, robot: RobotDescription) -> LegOrder:
+        """The groups of legs that swing together, in the order they swing, for ``robot``."""
+
+    def _configured_order(self) -> LegOrder | None:
+        raw = self.params.get("order")
+        if raw is None:
+            return None
+        if not isinstance(raw, list) or not all(isinstance(g, list | tuple) for g in raw):
+            raise ConfigError("must be a list of lists of leg names", field="gait.params.order")
+        return [tuple(str(leg) for leg in group) for group in raw]
+
+    def _check_order(self, robot: RobotDescription) -> None:
+        legs = [leg.name for leg in robot.legs]
+        flat = [leg for group in self.order for leg in group]
+        field = "gait.params.order"
+        for leg in flat:
+            if leg not in legs:
+                raise ConfigError(f"unknown leg {leg!r} (legs: {', '.join(legs)})", field=field)
+        if sorted(flat) != sorted(legs) or any(not g for g in self.order):
+            raise ConfigError(
+                f"every leg must swing exactly once a cycle, got {self.order}", field=field
+            )
+
+    @property
+    def yaw_step(self) -> float:
+        """Trunk yaw added by each body shift [rad]."""
+        return math.radians(self.gait.turn_deg_per_cycle) / len(self.order)
+
+    # -- walking ------------------------------------------------------------------------------
+
+    async def run(self, ctx: GaitContext, until: Callable[[], bool]) -> None:
+        """Walk group after group until ``until()`` is true before a group starts."""
+        self.check_reach(ctx)
+        while True:
+            for group in self.order:
+                if until():
+                    return
+                await self.step(ctx, group)
+            ctx.progress.cycles += 1
+            ctx.publish(GaitCycle(time=ctx.now(), cycle=ctx.progress.cycles))
+
+    async def step(self, ctx: GaitContext, group: Sequence[str]) -> list[SwingOutcome]:
+        """Swing ``group``, then level the trunk over the new footholds."""
+        outcomes = await self.swing_group(ctx, group)
+        await ctx.leveler.level(ctx, outcomes, yaw_step=self.yaw_step)
+        ctx.progress.steps += 1
+        return outcomes
+
+    async def swing_group(self, ctx: GaitContext, group: Sequence[str]) -> list[SwingOutcome]:
+        """One swing coroutine per leg, concurrently; returns when every one has ended."""
+        async with asyncio.TaskGroup() as tg:
+            tasks = [tg.create_task(self.swing(ctx, leg), name=f"swing:{leg}") for leg in group]
+        return [t.result() for t in tasks]
+
+    async def swing(self, ctx: GaitContext, leg: str) -> SwingOutcome:
+        """Up, forward, down (the seam), then stance; holds the leg's joints throughout."""
+        owner = f"swing:{leg}"
+        stance_legs = [name for name in ctx.odometry.legs if name != leg]
+        foothold = self.foothold(ctx, leg, stance_legs)
+        start = ctx.odometry.foot(leg)
+        top_z = max(start[2], foothold[2]) + self.gait.swing_height_m
+        gait = self.gait
+        with ctx.joints.owned(owner, ctx.joints.leg_ids(leg)):
+            ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_up"))
+            await move_feet(ctx, owner, {leg: (start[0], start[1], top_z)}, gait.swing_up_s)
+            ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_forward"))
+            top = (foothold[0], foothold[1], top_z)
+            await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s)
+            ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_down"))
+            outcome = await self.swing_down(ctx, leg, owner, top, foothold)
+        ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="stance"))
+        return outcome
+
+    # -- the swing-down seam ------------------------------------------------------------------
+
+    async def swing_down(
+        self, ctx: GaitContext, leg: str, owner: str, top: Vec3, foothold: Vec3
+    ) -> SwingOutcome:
+        """Swing ``leg`` down from ``top`` in t_des / t_con joint-space steps (eq. 1).
+
+        The target is :meth:`swing_down_target`; at each step the set points are written, the
+        joints of :meth:`swing_down_reads` read, and :meth:`on_swing_down_step` asked whether
+        the foot struck.
+        """
+        target, end = self.swing_down_target(ctx, leg, foothold)
+        ids = ctx.joints.leg_ids(leg)
+        swing = SwingDown(
+            leg, ids, self._ticks(ctx, leg, top), self._ticks(ctx, leg, target),
+            ctx.steps(self.gait.t_des_s), ctx.t_con, ctx.now(),
+        )
+        if ctx.detector is not None:
+            ctx.detector.begin(swing)
+        reads = tuple(self.swing_down_reads(ctx, swing))
+        set_points = swing.set_point(0)
+        for k in range(1, swing.n_steps + 1):
+            set_points = swing.set_point(k)
+            ctx.joints.command_leg(owner, leg, set_points)
+            tick = await ctx.tick(read=reads)
+            ctx.odometry.set_foot_from_ticks(leg, set_points)
+            positions = {i: tick.positions[i] for i in ids if i in tick.positions}
+            step = SwingDownStep(swing, k, set_points, positions, tick.time)
+            strike = self.on_swing_down_step(ctx, step)
+            if strike is not None:
+                ctx.progress.foot_strikes += 1
+                ctx.publish(strike)
+                foot = ctx.odometry.set_foot_from_ticks(leg, self._struck_ticks(step))
+                return SwingOutcome(leg, "strike", foot, k, strike, set_points)
+        if end == "nominal":
+            ctx.odometry.set_foot(leg, target)
+        return SwingOutcome(leg, end, ctx.odometry.foot(leg), swing.n_steps, None, set_points)
+
+    def swing_down_target(
+        self, ctx: GaitContext, leg: str, foothold: Vec3
+    ) -> tuple[Vec3, SwingEnd]:
+        """Where the swing-down aims, and how reaching it is reported: the open-loop gaits aim
+        at the nominal foothold ("nominal"); an adaptive gait aims lower ("bottom")."""
+        return foothold, "nominal"
+
+    def swing_down_reads(self, ctx: GaitContext, swing: SwingDown) -> Sequence[int]:
+        """Servo ids read at every swing-down step: the detector's choice, none without one."""
+        if ctx.detector is None:
+            return ()
+        return ctx.detector.reads(swing.leg, swing.servo_ids)
+
+    def on_swing_down_step(self, ctx: GaitContext, step: SwingDownStep) -> FootStrike | None:
+        """Called after every swing-down step's tick: a strike ends the leg's swing here."""
+        if ctx.detector is None:
+            return None
+        return ctx.detector.step(step)
+
+    @staticmethod
+    def _struck_ticks(step: SwingDownStep) -> Ticks3:
+        """Joint positions at the strike: read where read, else the set points."""
+        c, f, t = (
+            float(step.positions.get(sid, sp))
+            for sid, sp in zip(step.swing.servo_ids, step.set_points, strict=True)
+        )
+        return (c, f, t)
+
+    @staticmethod
+    def _ticks(ctx: GaitContext, leg: str, p: Vec3) -> Ticks3:
+        kin = ctx.kinematics.leg(leg)
+        local = ctx.odometry.body.to_trunk(p)
+        kin.set_points(local)  # limits checked, KinematicsError naming the leg
+        c, f, t = kin.to_ticks(kin.ik(local))
+        return (c, f, t)
+
+    # -- footholds ----------------------------------------------------------------------------
+
+    def lead(self) -> float:
+        """Fraction of a gait cycle ahead of the trunk at which a swinging leg lands."""
+        n = len(self.order)
+        return 0.5 + 0.5 / n
+
+    def advanced_pose(self, pose: BodyPose, cycles: float) -> BodyPose:
+        """``pose`` moved ``cycles`` gait cycles along the walking direction (level)."""
+        gait = self.gait
+        heading = pose.yaw + math.radians(gait.direction_deg)
+        d = cycles * gait.stride_m
+        return BodyPose(
+            pose.x + d * math.cos(heading), pose.y + d * math.sin(heading), pose.z, 0.0, 0.0,
+            pose.yaw + cycles * math.radians(gait.turn_deg_per_cycle),
+        )
+
+    def foothold(self, ctx: GaitContext, leg: str, stance_legs: Sequence[str]) -> Vec3:
+        """Where ``leg`` lands: its nominal stance foot under the trunk advanced by
+        :meth:`lead`, on the support plane of ``stance_legs``."""
+        pose = self.advanced_pose(ctx.odometry.body, self.lead())
+        x, y, _ = pose.to_world(ctx.odometry.stance_trunk[leg])
+        plane = ctx.odometry.support_plane(stance_legs)
+        return (x, y, plane.z(x, y))
+
+    def check_reach(self, ctx: GaitContext) -> None:
+        """Raise :class:`ConfigError` (field ``gait.stride_m``) when the stride, turn or swing
+        height would take a foot out of reach at the configured body height."""
+        n = len(self.order)
+        body = BodyPose(z=ctx.body_height)
+        lift = self.gait.swing_height_m
+        for cycles in (-(0.5 - 0.5 / n), self.lead()):
+            pose = self.advanced_pose(BodyPose(), cycles)
+            for leg, nominal in ctx.odometry.stance_trunk.items():
+                x, y, _ = pose.to_world(nominal)
+                for z in (0.0, lift):
+                    try:
+                        ctx.kinematics.set_points({leg: (x, y, z)}, body)
+                    except KinematicsError as exc:
+                        raise ConfigError(
+                            f"stride {self.gait.stride_m} m, turn "
+                            f"{self.gait.turn_deg_per_cycle} deg/cycle, swing height "
+                            f"{lift} m at body height {ctx.body_height} m: {exc}",
+                            field="gait.stride_m",
+                        ) from None

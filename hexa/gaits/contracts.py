@@ -1,0 +1,134 @@
+"""What a gait hands its contact detector and its leveling coordinator, and what they return.
+
+A swing-down is cut into ``n_steps = t_des / t_con`` steps (the paper's equation 1). At every
+step the gait writes the next interpolated set point, waits for the control tick, and hands a
+:class:`SwingDownStep` — set points and the joints read this tick — to its contact detector.
+A detector that sees the foot strike returns a :class:`~hexa.events.FootStrike`; the leg stops
+there. When every swinging leg has ended its swing (:class:`SwingOutcome`), the gait asks the
+:class:`Leveler` to move the trunk over the new footholds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
+
+from hexa.events import FootStrike
+from hexa.kinematics import BodyPose, Vec3
+
+if TYPE_CHECKING:
+    from hexa.gaits.context import GaitContext
+
+Ticks3 = tuple[float, float, float]
+"""(coxa, femur, tibia) positions of one leg in ticks."""
+
+SwingEnd = Literal["nominal", "strike", "bottom"]
+"""How a swing-down ended: reached its nominal foothold (open loop), a foot strike stopped it,
+or it reached the bottom of its reach without finding ground."""
+
+
+@dataclass(frozen=True, slots=True)
+class SwingDown:
+    """One leg's swing-down as planned: from ``init`` to ``fin`` in ``n_steps`` steps."""
+
+    leg: str
+    servo_ids: tuple[int, int, int]
+    """(coxa, femur, tibia) servo ids."""
+    init: Ticks3
+    """θ_init of each joint [ticks, unrounded]."""
+    fin: Ticks3
+    """θ_fin of each joint [ticks, unrounded]."""
+    n_steps: int
+    t_con: float
+    """Control period [s]."""
+    start_time: float
+    """Loop time the swing-down began [s]."""
+
+    def set_point(self, k: int) -> tuple[int, int, int]:
+        """The rounded set points of step ``k`` (1..n_steps): θ_init + k Δθ."""
+        u = k / self.n_steps
+        c, f, t = (round(a + (b - a) * u) for a, b in zip(self.init, self.fin, strict=True))
+        return (c, f, t)
+
+    @property
+    def step_ticks(self) -> Ticks3:
+        """Δθ of each joint per step: (θ_fin − θ_init) / (t_des / t_con)."""
+        c, f, t = ((b - a) / self.n_steps for a, b in zip(self.init, self.fin, strict=True))
+        return (c, f, t)
+
+
+@dataclass(frozen=True, slots=True)
+class SwingDownStep:
+    """Step ``k`` of a swing-down, after its tick: what was commanded and what was read."""
+
+    swing: SwingDown
+    k: int
+    """1..n_steps."""
+    set_points: tuple[int, int, int]
+    """(coxa, femur, tibia) set points written by this tick."""
+    positions: Mapping[int, int]
+    """Present positions read by this tick, by servo id (only the joints asked for)."""
+    time: float
+    """Loop time the tick started [s]."""
+
+    @property
+    def leg(self) -> str:
+        return self.swing.leg
+
+    def reading(self, joint: Literal["coxa", "femur", "tibia"]) -> int | None:
+        """The read position of one of this leg's joints, ``None`` if it was not read."""
+        index = ("coxa", "femur", "tibia").index(joint)
+        return self.positions.get(self.swing.servo_ids[index])
+
+
+@dataclass(frozen=True, slots=True)
+class SwingOutcome:
+    """How one leg's swing ended, and where its foot is now (odometry frame)."""
+
+    leg: str
+    end: SwingEnd
+    foot: Vec3
+    steps: int
+    """Swing-down steps taken."""
+    strike: FootStrike | None = None
+    set_points: tuple[int, int, int] | None = None
+    """The leg's set points when the swing ended."""
+    extra: Mapping[str, float] = field(default_factory=dict)
+
+
+@runtime_checkable
+class ContactDetector(Protocol):
+    """Decides at each swing-down step whether the foot has struck (role ``contact_detector``).
+
+    One detector serves every leg; per-leg state is keyed by ``swing.leg``.
+    """
+
+    def reads(self, leg: str, servo_ids: tuple[int, int, int]) -> Sequence[int]:
+        """Servo ids to read at every swing-down step of ``leg`` (the paper: the femur)."""
+        ...
+
+    def begin(self, swing: SwingDown) -> None:
+        """A swing-down of ``swing.leg`` starts (reset its state)."""
+        ...
+
+    def step(self, step: SwingDownStep) -> FootStrike | None:
+        """The foot strike seen at this step, or ``None`` to keep swinging down."""
+        ...
+
+
+@runtime_checkable
+class Leveler(Protocol):
+    """Moves the trunk once every swinging leg has ended its swing (role ``leveler``).
+
+    Called by the gait with every leg in stance, holding no joint; it claims them all, moves
+    the trunk at t_con and releases them. Returns the trunk pose it reached (odometry frame) and
+    publishes :class:`~hexa.events.LevelingDone`.
+    """
+
+    async def level(
+        self, ctx: GaitContext, outcomes: Sequence[SwingOutcome], *, yaw_step: float
+    ) -> BodyPose:
+        """Move the trunk into its pose over the footholds; ``yaw_step`` is the turn [rad]
+        this shift should add (the gait's turning rate per step)."""
+        ...
