@@ -89,8 +89,11 @@ def test_unknown_name_lists_available() -> None:
     available = r"\(available: loopback, serial\)"
     with pytest.raises(PluginError, match=rf"unknown transport 'usb' {available}"):
         pm.create("transport", "usb", port="x")
-    with pytest.raises(PluginError, match=r"unknown gait 'x' \(available: none installed\)"):
+    gaits = ", ".join(pm.names("gait"))
+    with pytest.raises(PluginError, match=rf"unknown gait 'x' \(available: {gaits}\)"):
         pm.factory("gait", "x")
+    with pytest.raises(PluginError, match=r"unknown gait 'x' \(available: none installed\)"):
+        PluginManager(block=["gait:" + name for name in pm.names("gait")]).factory("gait", "x")
     with pytest.raises(PluginError, match="unknown plugin role"):
         pm.entries("wheel")  # type: ignore[arg-type]
 
