@@ -79,7 +79,9 @@ class KinematicsError(HexaError):
 class SafeStop(HexaError):
     """A run stopped safely because of a persistent fault; the message says which and why."""
 
-    def __init__(self, message: str, *, servo_id: int | None = None, leg: str | None = None) -> None:
+    def __init__(
+        self, message: str, *, servo_id: int | None = None, leg: str | None = None
+    ) -> None:
         self.servo_id = servo_id
         self.leg = leg
         super().__init__(message)

@@ -23,7 +23,7 @@ Advance = Callable[[float], None]
 """Called with the new virtual time before the clock moves to it."""
 
 
-class _VirtualSelector(selectors.DefaultSelector):  # type: ignore[misc,valid-type]
+class _VirtualSelector(selectors.DefaultSelector):
     def __init__(self) -> None:
         super().__init__()
         self.loop: VirtualTimeLoop | None = None
