@@ -14,6 +14,7 @@ from typing import Any
 
 from hexa.cli.common import add_baud_argument, add_ids_argument, ax_baud_rate, id_list, id_ranges
 from hexa.emulator.chain import ServoChain
+from hexa.emulator.faults import cli_faults
 from hexa.emulator.pty import PtyEmulator
 
 
@@ -28,8 +29,13 @@ def register(subparsers: Any) -> None:
     add_baud_argument(parser)
     parser.add_argument("--no-wire-timing", action="store_true",
                         help="answer at once instead of after return delay and byte times")
-    # Later: --world CONFIG (servos moved by the MuJoCo twin instead of KinematicShaft)
-    # and --faults SPEC (hexa.faults injected through ServoChain.faults).
+    parser.add_argument("--world", metavar="CONFIG",
+                        help="serve the MuJoCo twin of a run config (its robot and "
+                             "backend.sim sections; ids come from the robot) in real time")
+    parser.add_argument("--faults", metavar="SPEC",
+                        help='inject faults, e.g. "corrupt=0.02,drop=0.01,silence=5@3.0" '
+                             "(ID@SECONDS from start; docs/reliability.md)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of --faults (default 0)")
     parser.set_defaults(func=run)
 
 
@@ -39,7 +45,14 @@ def build_chain(args: argparse.Namespace) -> ServoChain:
 
 
 def run(args: argparse.Namespace) -> int:
-    chain = build_chain(args)
+    twin = None
+    if getattr(args, "world", None):
+        from hexa.sim.realtime import RealtimeTwin
+
+        twin = RealtimeTwin.from_config(args.world, ax_baud_rate(args.baud))
+    chain = twin.chain if twin is not None else build_chain(args)
+    if getattr(args, "faults", None) is not None:
+        cli_faults(chain, args.faults, args.seed)
     stop = threading.Event()
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
@@ -48,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         with PtyEmulator(chain, args.link, wire_timing=not args.no_wire_timing) as emulator:
+            if twin is not None:
+                twin.start(emulator.lock)
             timing = "no wire timing" if args.no_wire_timing else "wire timing"
             print(
                 f"hexa emulate: {len(chain.ids)} AX-12A (ids {id_ranges(chain.ids)}) on "
@@ -57,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
             while not stop.wait(1.0):
                 pass
     finally:
+        if twin is not None:
+            twin.stop()
         for signum, handler in previous.items():
             signal.signal(signum, handler)
     return 0

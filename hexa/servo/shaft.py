@@ -79,6 +79,8 @@ class DynamicShaft:
         self.position = np.array([float(s.get("PRESENT_POSITION")) for s in self.servos])
         self.velocity = np.zeros(n)
         """Shaft speed [rad/s], + toward larger ticks."""
+        self.external_torque = np.zeros(n)
+        """A load on each shaft [N·m], + toward larger ticks (0: unloaded)."""
         self._index = {id(s): i for i, s in enumerate(self.servos)}
         self._publisher = StatusPublisher(self.servos, self.bank)
         self._damping = np.zeros(n)
@@ -115,10 +117,10 @@ class DynamicShaft:
         w, pos = self.velocity, self.position
         for k in range(steps):
             duty = bank.control(pos)
-            if not duty.any() and not w.any() and bank.settled():
+            if not duty.any() and not w.any() and bank.settled() and not self.external_torque.any():
                 self._rest(steps - k)
                 return
-            tau = bank.drive_torque * duty
+            tau = bank.drive_torque * duty + self.external_torque
             momentum = inertia * w
             denominator = inertia + dt * self._damping
             free = (momentum + dt * tau) / denominator

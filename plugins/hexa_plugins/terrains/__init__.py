@@ -14,21 +14,21 @@ from hexa.hookspecs import Factory, hookimpl
 from hexa.sim.terrain import Terrain
 
 
-def flat(**params: Any) -> Terrain:
+def flat_terrain(**params: Any) -> Terrain:
     """Flat wooden floor (``friction``)."""
     from hexa_plugins.terrains.flat import FlatTerrain
 
     return FlatTerrain(**params)
 
 
-def mockup(**params: Any) -> Terrain:
+def mockup_terrain(**params: Any) -> Terrain:
     """The 2.1 m track of 10 × 10 cm blocks (see :class:`MockupTerrain` for parameters)."""
     from hexa_plugins.terrains.mockup import MockupTerrain
 
     return MockupTerrain(**params)
 
 
-def rig(**params: Any) -> Terrain:
+def rig_terrain(**params: Any) -> Terrain:
     """One leg swinging down onto an obstacle, trunk held (see :class:`RigTerrain`)."""
     from hexa_plugins.terrains.rig import RigTerrain
 
@@ -37,4 +37,5 @@ def rig(**params: Any) -> Terrain:
 
 @hookimpl
 def hexa_add_terrains() -> Mapping[str, Factory]:
-    return {"flat": flat, "mockup": mockup, "rig": rig}
+    # the factories are not named like the submodules: importing a submodule rebinds its name
+    return {"flat": flat_terrain, "mockup": mockup_terrain, "rig": rig_terrain}
