@@ -143,3 +143,28 @@ def test_stall_overheats_and_the_shutdown_mask_cuts_torque() -> None:
     assert servo.error_state() & ErrorFlag.OVERHEATING
     assert servo.get("TORQUE_LIMIT") == 0
     assert not shaft.bank.enabled[0]
+
+
+def test_dynamic_chain_answers_over_the_bus_and_moves_with_the_law() -> None:
+    import asyncio
+
+    from hexa.bus import Bus
+    from hexa.servo.shaft import dynamic_chain
+    from hexa.sim.virtual_time import run_virtual
+    from hexa.transports.loopback import LoopbackTransport
+
+    chain = dynamic_chain([1, 2])
+
+    async def main() -> tuple[int, int]:
+        async with Bus(LoopbackTransport(chain)) as bus:
+            await bus.write(2, "TORQUE_ENABLE", 1)
+            await bus.write(2, "GOAL_POSITION", 700)
+            await asyncio.sleep(0.05)
+            halfway = await bus.read(2, "PRESENT_POSITION")
+            await asyncio.sleep(0.5)
+            return halfway, await bus.read(2, "PRESENT_POSITION")
+
+    halfway, final = run_virtual(main())
+    assert 512 < halfway < 700  # it takes time to get there: ~0.2 s at ~1100 ticks/s
+    assert abs(final - 700) <= 1
+    assert chain.servo(1).get("PRESENT_POSITION") == 512

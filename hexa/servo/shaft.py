@@ -18,6 +18,7 @@ from hexa.protocol.errors import ErrorFlag
 from hexa.servo.ax12 import F64, TICKS_PER_RAD, AX12Bank
 
 if TYPE_CHECKING:
+    from hexa.emulator.chain import ServoChain
     from hexa.emulator.servo import EmulatedServo
 
 STATUS_START, STATUS_END, MOVING_ADDRESS = 36, 44, 46
@@ -142,3 +143,23 @@ class DynamicShaft:
         ambient = p.ambient_temperature
         bank.temperature[:] = ambient + (bank.temperature - ambient) * decay
         self.time += span
+
+
+def dynamic_chain(
+    ids: Iterable[int],
+    baudrate: int = 1_000_000,
+    *,
+    position: int = 512,
+    params: ServoModelConfig | None = None,
+) -> ServoChain:
+    """AX-12As with ``ids`` at ``baudrate`` moved by one :class:`DynamicShaft` — the dynamic
+    counterpart of ``ServoChain.kinematic`` (for ``hexa emulate``)."""
+    from hexa.emulator.chain import ServoChain
+    from hexa.emulator.servo import EmulatedServo
+    from hexa.protocol.control_table import register_from_baud
+
+    servos = [EmulatedServo(i, position=position) for i in ids]
+    for servo in servos:
+        servo.set("BAUD_RATE", register_from_baud(baudrate))
+    DynamicShaft(servos, params)
+    return ServoChain(servos, baudrate)

@@ -1,0 +1,109 @@
+"""Real-time factor of the twin: simulated seconds per wall second, on one core.
+
+Scenarios, each for ``--seconds`` of simulated time:
+
+* ``physics``  — the World alone (MuJoCo + servo law + IMU), standing, no bus;
+* ``standing`` — the 4 ms control loop of the paper's t_con: one SYNC WRITE of 18 goals and
+  3 femur READs per period, through Bus → LoopbackTransport → ServoChain → TwinShaft, in
+  virtual time, goals held at the stance;
+* ``stepping`` — the same loop with the tripod groups lifting their feet in turn;
+* ``bus-only`` — the same loop against a KinematicShaft chain (no physics): the cost of the
+  bus, the loop and the emulator alone, for comparison.
+
+Usage: ``.venv/bin/python benchmarks/bench_sim.py [--seconds 5] [--profile]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import math
+import pstats
+
+from hexa import clock
+from hexa.bus import Bus
+from hexa.config.robot import RobotDescription
+from hexa.emulator.chain import ServoChain
+from hexa.sim.twin import Twin
+from hexa.sim.virtual_time import run_virtual
+from hexa.sim.world import World
+from hexa.transports.base import Transport
+from hexa.transports.loopback import LoopbackTransport
+
+T_CON = 0.004
+ROBOT = RobotDescription()
+TRIPODS = (("lf", "rm", "lr"), ("rf", "lm", "rr"))
+
+
+def _goals(stance: dict[int, int], t: float, stepping: bool) -> dict[int, int]:
+    goals = dict(stance)
+    if stepping:
+        phase = math.sin(math.tau * t)  # one gait cycle a second
+        for group, sign in zip(TRIPODS, (1, -1), strict=True):
+            lift = max(0.0, sign * phase) * 60
+            for name in group:
+                femur = ROBOT.leg(name).femur
+                goals[femur.id] = round(stance[femur.id] + femur.direction * lift)
+    return goals
+
+
+async def _control_loop(transport: Transport, stance: dict[int, int], seconds: float,
+                        stepping: bool) -> None:
+    reads = [ROBOT.leg(n).femur.id for n in TRIPODS[0]]
+    async with Bus(transport) as bus:
+        ticker = clock.Ticker(T_CON)
+        while clock.now() < seconds:
+            await bus.sync_write("GOAL_POSITION", _goals(stance, clock.now(), stepping))
+            for sid in reads:
+                await bus.read(sid, "PRESENT_POSITION")
+            await ticker.tick()
+
+
+def bench(name: str, seconds: float) -> tuple[float, float]:
+    """(simulated seconds, wall seconds) of one scenario."""
+    if name == "physics":
+        world = World(ROBOT)
+        world.hold(world.stance_ticks)
+        start = clock.wall()
+        world.advance_to(seconds)
+        return seconds, clock.wall() - start
+    if name == "bus-only":
+        chain = ServoChain.kinematic(ROBOT.servo_ids)
+        stance = dict.fromkeys(ROBOT.servo_ids, 512)
+        start = clock.wall()
+        run_virtual(_control_loop(LoopbackTransport(chain), stance, seconds, False))
+        return seconds, clock.wall() - start
+    twin = Twin(ROBOT)
+    stance = {sid: round(t) for sid, t in zip(ROBOT.servo_ids, twin.world.stance_ticks,
+                                              strict=True)}
+    start = clock.wall()
+    run_virtual(_control_loop(twin.transport(), stance, seconds, name == "stepping"),
+                advance=twin.advance)
+    elapsed = clock.wall() - start
+    if twin.world.fell:
+        print(f"  warning: the robot fell during {name}")
+    return seconds, elapsed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds each")
+    parser.add_argument("--profile", action="store_true", help="cProfile the stepping run")
+    parser.add_argument("--only", choices=("physics", "standing", "stepping", "bus-only"))
+    args = parser.parse_args()
+    names = [args.only] if args.only else ["physics", "standing", "stepping", "bus-only"]
+    print(f"t_con {T_CON * 1e3:.0f} ms, SYNC WRITE of 18 goals + 3 READs per period")
+    for name in names:
+        sim_s, wall_s = bench(name, args.seconds)
+        rtf = sim_s / wall_s
+        print(f"{name:>9}: {sim_s:.1f} s simulated in {wall_s:.2f} s wall -> RTF {rtf:.1f}x")
+    if args.profile:
+        profiler = cProfile.Profile()
+        profiler.enable()
+        bench("stepping", min(args.seconds, 2.0))
+        profiler.disable()
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(20)
+
+
+if __name__ == "__main__":
+    main()
