@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hexa.errors import ConfigError
+from hexa.protocol.errors import ErrorFlag
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,6 +142,15 @@ class FaultInjector:
 
     def overheated(self, servo_id: int, now: float) -> bool:
         return self._started(self.spec.overheat, servo_id, now)
+
+    def alarm_bits(self, servo_id: int, now: float) -> int:
+        """The hardware error bits (OVERLOAD, OVERHEATING) injected on ``servo_id`` by ``now``."""
+        bits = 0
+        if self.overloaded(servo_id, now):
+            bits |= ErrorFlag.OVERLOAD
+        if self.overheated(servo_id, now):
+            bits |= ErrorFlag.OVERHEATING
+        return int(bits)
 
     def apply(self, servo_id: int, reply: bytes, now: float) -> tuple[bytes | None, float]:
         """The reply as it reaches the wire (``None`` if lost) and the extra delay in seconds."""
