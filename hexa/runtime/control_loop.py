@@ -28,8 +28,9 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import statistics
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Awaitable, Callable, Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 from hexa import clock
 from hexa.bus.client import BusOperations
@@ -38,6 +39,8 @@ from hexa.events import EventBus, Fault, FaultKind
 from hexa.runtime.joints import JointTable
 
 TickListener = Callable[["Tick"], None]
+T = TypeVar("T")
+BusJob = Callable[[BusOperations], Awaitable[Any]]
 
 MAX_PERIOD_SAMPLES = 100_000
 """Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
@@ -91,6 +94,7 @@ class ControlLoop:
         self._task: asyncio.Task[None] | None = None
         self._waiters: list[asyncio.Future[Tick]] = []
         self._reads: set[int] = set()
+        self._jobs: list[tuple[BusJob, asyncio.Future[Any]]] = []
         self._listeners: list[TickListener] = []
         self._missed: dict[int, int] = {}
         self._periods: list[float] = []
@@ -172,6 +176,21 @@ class ControlLoop:
             if waiter in self._waiters:
                 self._waiters.remove(waiter)
 
+    async def on_bus(self, job: Callable[[BusOperations], Awaitable[T]]) -> T:
+        """Run ``job(bus)`` inside the next tick, after its reads, and return its result.
+
+        For bus traffic other than set points and position reads (torque on/off, settings),
+        so that nothing but the loop uses the bus while it runs. Without a running loop the
+        job runs at once.
+        """
+        if self._failure is not None:
+            raise self._failure
+        if not self.running:
+            return await job(self.bus)
+        future: asyncio.Future[T] = asyncio.get_running_loop().create_future()
+        self._jobs.append((job, future))
+        return await future
+
     async def ticks_for(self, duration_s: float) -> int:
         """Wait ``duration_s`` worth of ticks (at least one); returns how many."""
         n = max(1, round(duration_s / self.period_s))
@@ -206,6 +225,8 @@ class ControlLoop:
         except Exception as exc:  # kept for stop() and the waiters, not left in the task
             self._failure = exc
             waiters, self._waiters = self._waiters, []
+            waiters += [future for _, future in self._jobs]
+            self._jobs = []
             for waiter in waiters:
                 if not waiter.done():
                     waiter.set_exception(exc)
@@ -237,6 +258,16 @@ class ControlLoop:
             value = await self._read(sid)
             if value is not None:
                 positions[sid] = value
+        jobs, self._jobs = self._jobs, []
+        for job, future in jobs:
+            if future.done():  # its caller was cancelled
+                continue
+            try:
+                result = await job(self.bus)
+            except Exception as exc:  # the caller's error, not the loop's
+                future.set_exception(exc)
+            else:
+                future.set_result(result)
         tick = Tick(self.ticks, start, written, positions, clock.now())
         self.ticks += 1
         return tick
@@ -285,6 +316,8 @@ class ControlLoop:
 
     def _cancel_waiters(self) -> None:
         waiters, self._waiters = self._waiters, []
+        waiters += [future for _, future in self._jobs]
+        self._jobs = []
         for waiter in waiters:
             if not waiter.done():
                 waiter.cancel()

@@ -1,0 +1,117 @@
+"""What the bus talks to: the twin (virtual time), a serial port, or a loopback emulator.
+
+:func:`open_backend` turns the config's ``backend`` section (or a ``port`` override) into a
+:class:`Backend`: a transport, plus — on the twin — the world that steps in virtual time and
+reports the true trunk pose, falls and IMU samples. Everything above the transport is the same
+for all three.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
+
+from hexa.kinematics import BodyPose
+from hexa.transports.base import Transport
+
+if TYPE_CHECKING:
+    from hexa.config.models import HexaConfig
+    from hexa.emulator.faults import ChainFaults
+    from hexa.plugins import PluginManager
+    from hexa.sim.imu import ImuSamples
+    from hexa.sim.twin import Twin
+
+BackendKind = Literal["sim", "serial", "loopback"]
+
+
+def pose_from_quat(position: tuple[float, float, float], quat: tuple[float, ...]) -> BodyPose:
+    """A :class:`BodyPose` from a position and a (w, x, y, z) quaternion (ZYX Euler angles)."""
+    w, x, y, z = quat
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return BodyPose(position[0], position[1], position[2], roll, pitch, yaw)
+
+
+@dataclass(slots=True)
+class Backend:
+    """A transport and, on the twin, the simulated world behind it."""
+
+    kind: BackendKind
+    transport: Transport
+    twin: Twin | None = None
+    faults: ChainFaults | None = None
+    t0: float = 0.0
+    """Loop time at which the twin's world clock reads 0 (set when the robot starts)."""
+
+    @property
+    def virtual(self) -> bool:
+        """True when the backend needs a virtual-time loop (the twin)."""
+        return self.twin is not None
+
+    def advance(self, t: float) -> None:
+        """Step the world to loop time ``t`` (the VirtualTimeLoop's advance callback)."""
+        if self.twin is not None:
+            world_t = t - self.t0
+            self.twin.advance(world_t)
+            if self.faults is not None:
+                self.faults.update(world_t)
+
+    def trunk_pose(self) -> BodyPose | None:
+        """The twin's true trunk pose (world frame), ``None`` on hardware."""
+        if self.twin is None:
+            return None
+        world = self.twin.world
+        p = world.trunk_position()
+        q = world.trunk_quat()
+        return pose_from_quat(
+            (float(p[0]), float(p[1]), float(p[2])), tuple(float(v) for v in q)
+        )
+
+    def tilt(self) -> float | None:
+        """Trunk tilt from vertical [rad] on the twin."""
+        return None if self.twin is None else self.twin.world.tilt()
+
+    def fell(self) -> bool:
+        """Trunk touched the ground or tilted past 45° (always False without a twin)."""
+        return self.twin is not None and self.twin.world.fell
+
+    def drain_imu(self) -> ImuSamples | None:
+        """IMU samples since the last drain (twin only)."""
+        return None if self.twin is None else self.twin.world.imu.drain()
+
+
+def open_backend(
+    config: HexaConfig, plugins: PluginManager, *, port: str | None = None
+) -> Backend:
+    """The backend ``config`` asks for; ``port`` overrides it with a serial port (or
+    ``loopback[:IDS]``, an emulator chain with kinematic shafts). Builds the twin's model (may
+    take a moment); opens nothing yet."""
+    if port is None and config.backend.kind == "sim":
+        from hexa.emulator.faults import install_faults
+        from hexa.sim.twin import Twin
+
+        twin = Twin(config.robot, config.backend.sim, baudrate=config.bus.baudrate)
+        faults = None
+        spec = config.faults.to_spec()
+        if spec.active:
+            faults = install_faults(twin.chain, spec, seed=config.seed)
+        return Backend("sim", twin.transport(), twin=twin, faults=faults)
+    if port is None:
+        serial = config.backend.serial
+        transport = plugins.create(
+            "transport", "serial", port=serial.port, baudrate=config.serial_baudrate,
+            echo=serial.echo,
+        )
+        return Backend("serial", transport)
+    if port.startswith("loopback"):
+        transport = plugins.create(
+            "transport", "loopback", port=port, baudrate=config.bus.baudrate
+        )
+        return Backend("loopback", transport)
+    transport = plugins.create(
+        "transport", "serial", port=port, baudrate=config.serial_baudrate,
+        echo=config.backend.serial.echo,
+    )
+    return Backend("serial", transport)

@@ -1,0 +1,146 @@
+"""Lifecycle of the robot's servos and posture: configure, torque, stand up, stand down.
+
+ros2_control's lifecycle in hexa's terms: the servos are *configured* (every one answers PING,
+return delay and status return level written), *activated* (goal = present position, then
+torque on — nothing jumps), the robot *stands up* (legs to a sitting pose in joint space, then
+the trunk raised over fixed feet), walks, *stands down* (lifted feet lowered, trunk lowered) and
+is *deactivated* (torque off). All motions go through the control loop at t_con; the few other
+bus writes run inside a tick (:meth:`~hexa.runtime.control_loop.ControlLoop.on_bus`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+from hexa.bus.client import BusOperations
+from hexa.errors import BusTimeout, CorruptReply, SafeStop, TransportError
+from hexa.gaits.motion import move_body, move_feet, move_joints
+from hexa.kinematics import BodyPose, Vec3
+from hexa.protocol.packet import BROADCAST_ID
+
+if TYPE_CHECKING:
+    from hexa.config.models import HexaConfig
+    from hexa.gaits.context import GaitContext
+    from hexa.runtime.joints import JointTable
+
+OWNER = "lifecycle"
+STANDING_TOLERANCE_TICKS = 25
+"""Every joint this close to its stance set point: the robot is standing already."""
+SIT_CLEARANCE_M = 0.01
+"""Trunk underside above the ground when sitting."""
+POSTURE_S = 1.0
+"""Duration of each posture motion (legs to sitting pose, trunk up or down) [s]."""
+
+
+async def configure_servos(bus: BusOperations, joints: JointTable, config: HexaConfig) -> None:
+    """Check every servo answers, then broadcast the configured return delay and status return
+    level. Raises :class:`TransportError` naming the first missing servo and its joint."""
+    for sid in joints.ids:
+        try:
+            await bus.ping(sid)
+        except (BusTimeout, CorruptReply) as exc:
+            row = joints.row(sid)
+            port = getattr(bus, "port", None)
+            raise TransportError(
+                f"servo {sid} ({row.leg}.{row.joint}) does not answer PING: {exc}", port=port
+            ) from None
+    await bus.write(BROADCAST_ID, "RETURN_DELAY_TIME", config.bus.return_delay_us // 2)
+    await bus.write(BROADCAST_ID, "STATUS_RETURN_LEVEL", config.bus.status_return_level)
+
+
+async def read_all(ctx: GaitContext) -> dict[int, int]:
+    """Present position of every joint, read in one tick; SafeStop if one cannot be read."""
+    tick = await ctx.tick(read=ctx.joints.ids)
+    missing = [sid for sid in ctx.joints.ids if sid not in tick.positions]
+    if missing:
+        raise SafeStop(f"could not read the position of servo(s) {missing}", servo_id=missing[0])
+    return dict(tick.positions)
+
+
+async def torque_on(ctx: GaitContext) -> None:
+    """Set every goal to the present position, then enable torque (no joint jumps)."""
+    present = await read_all(ctx)
+    with ctx.joints.owned(OWNER, ctx.joints.ids):
+        ctx.joints.command(OWNER, present)
+        await ctx.tick()
+    ids = ctx.joints.ids
+    await ctx.loop.on_bus(lambda bus: bus.sync_write("TORQUE_ENABLE", dict.fromkeys(ids, 1)))
+
+
+async def torque_off(ctx: GaitContext) -> None:
+    """Disable torque on every servo (the robot goes limp: stand it down first)."""
+    ids = ctx.joints.ids
+    await ctx.loop.on_bus(lambda bus: bus.sync_write("TORQUE_ENABLE", dict.fromkeys(ids, 0)))
+
+
+def _stance_trunk(ctx: GaitContext, height: float) -> dict[str, Vec3]:
+    return {leg: (p[0], p[1], -height) for leg, p in ctx.odometry.stance_trunk.items()}
+
+
+def sit_height(ctx: GaitContext) -> float:
+    """Trunk height when sitting: its underside just clear of the ground."""
+    return min(ctx.body_height, ctx.robot.trunk.size[2] / 2 + SIT_CLEARANCE_M)
+
+
+async def stand_up(ctx: GaitContext) -> None:
+    """Stand in the nominal stance at the body height; resets the odometry there.
+
+    Already (nearly) standing: a short joint-space move into the exact stance. Otherwise the
+    legs first move in joint space into the sitting pose (feet under their stance points),
+    then the trunk rises over the fixed feet.
+    """
+    present = await read_all(ctx)
+    stance = ctx.kinematics.set_points_trunk(_stance_trunk(ctx, ctx.body_height))
+    start = {sid: float(v) for sid, v in present.items()}
+    standing = all(abs(present[sid] - t) <= STANDING_TOLERANCE_TICKS for sid, t in stance.items())
+    with ctx.joints.owned(OWNER, ctx.joints.ids):
+        if standing:
+            await move_joints(ctx, OWNER, start, stance, POSTURE_S / 2)
+        else:
+            h = sit_height(ctx)
+            sit = ctx.kinematics.set_points_trunk(_stance_trunk(ctx, h))
+            await move_joints(ctx, OWNER, start, sit, POSTURE_S)
+            ctx.odometry.reset(BodyPose(z=h))
+            await move_body(ctx, OWNER, BodyPose(z=ctx.body_height), POSTURE_S)
+    ctx.odometry.reset(BodyPose(z=ctx.body_height))
+
+
+async def settle_feet(
+    ctx: GaitContext, groups: Sequence[Sequence[str]], *, lift_m: float, tolerance_m: float = 0.005
+) -> None:
+    """Bring every foot back under its nominal stance point, group after group (lift, over,
+    down), so a robot stopped mid-stride stands square. Lifted feet are lowered first."""
+    body = ctx.odometry.body
+    ground = body.z - ctx.body_height
+    with ctx.joints.owned(OWNER, ctx.joints.ids):
+        feet = ctx.odometry.feet
+        lifted = {leg: (p[0], p[1], ground) for leg, p in feet.items() if p[2] > ground + 1e-3}
+        if lifted:
+            await move_feet(ctx, OWNER, lifted, POSTURE_S / 2)
+        for group in groups:
+            targets: dict[str, Vec3] = {}
+            for leg in group:
+                x, y, _ = body.to_world(ctx.odometry.stance_trunk[leg])
+                fx, fy, _ = ctx.odometry.foot(leg)
+                if (x - fx) ** 2 + (y - fy) ** 2 > tolerance_m**2:
+                    targets[leg] = (x, y, ground)
+            if not targets:
+                continue
+            up = {leg: (*ctx.odometry.foot(leg)[:2], ground + lift_m) for leg in targets}
+            await move_feet(ctx, OWNER, up, POSTURE_S / 4)
+            await move_feet(ctx, OWNER, {k: (v[0], v[1], ground + lift_m)
+                                         for k, v in targets.items()}, POSTURE_S / 4)
+            await move_feet(ctx, OWNER, targets, POSTURE_S / 4)
+
+
+async def stand_down(ctx: GaitContext, groups: Sequence[Sequence[str]] | None = None) -> None:
+    """Square the feet under their stance points (:func:`settle_feet`, in ``groups``, by
+    default one leg at a time), then lower the trunk to the sitting height."""
+    groups = groups or [(leg,) for leg in ctx.odometry.legs]
+    await settle_feet(ctx, groups, lift_m=ctx.config.gait.swing_height_m)
+    body = ctx.odometry.body
+    ground = body.z - ctx.body_height
+    with ctx.joints.owned(OWNER, ctx.joints.ids):
+        seated = BodyPose(body.x, body.y, ground + sit_height(ctx), 0.0, 0.0, body.yaw)
+        await move_body(ctx, OWNER, seated, POSTURE_S)

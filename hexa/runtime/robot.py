@@ -1,0 +1,373 @@
+"""The assembled robot: the library API for embedding hexa in a program of one's own.
+
+:class:`Robot` puts the parts together — backend (twin, serial port or loopback emulator), bus
+actor, joint table, control loop, event bus, odometry and the plugins the config names (gait,
+leveler, contact detector, telemetry sinks) — and offers everything as ``async`` calls::
+
+    async with Robot.from_config("config/sim-flat.yaml") as robot:
+        await robot.stand_up()
+        await robot.walk(duration_s=5)
+        await robot.stand_down()
+        await robot.torque_off()
+
+The twin runs in virtual time: run such a program with :func:`hexa.run` (which picks the right
+event loop) or on a :class:`~hexa.sim.virtual_time.VirtualTimeLoop`. A serial port runs on a
+normal asyncio loop. Leaving the ``async with`` stops the gait and the control loop and closes
+the bus; it neither stands the robot down nor turns torque off (a robot left standing stays up).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from hexa import clock
+from hexa.bus import Bus, RetryPolicy, Timing
+from hexa.errors import ConfigError
+from hexa.events import EventBus
+from hexa.gaits.context import GaitContext, GaitProgress
+from hexa.kinematics import BodyKinematics, BodyPose
+from hexa.runtime import lifecycle
+from hexa.runtime.backend import Backend, open_backend
+from hexa.runtime.control_loop import ControlLoop
+from hexa.runtime.joints import JointReading, JointTable
+from hexa.runtime.odometry import Odometry
+from hexa.runtime.recording import Recording
+
+if TYPE_CHECKING:
+    from hexa.config.models import HexaConfig
+    from hexa.gaits.base import Gait
+    from hexa.gaits.contracts import ContactDetector, Leveler
+    from hexa.plugins import PluginManager
+
+
+@dataclass(frozen=True, slots=True)
+class BodyState:
+    """Where the trunk is: the robot's own estimate, and on the twin the truth."""
+
+    time: float
+    odometry: BodyPose
+    """Trunk pose estimate in the odometry frame (from the robot's own commands)."""
+    trunk: BodyPose | None
+    """True trunk pose in the world (twin only)."""
+    tilt_rad: float | None
+    """Trunk tilt from vertical (twin only)."""
+    fell: bool
+    feet: Mapping[str, tuple[float, float, float]]
+    """Foot positions in the odometry frame."""
+
+
+@dataclass(frozen=True, slots=True)
+class WalkLimits:
+    """When a walk ends: the first limit reached (``None`` = no such limit)."""
+
+    duration_s: float | None = None
+    distance_m: float | None = None
+    gait_cycles: int | None = None
+
+
+def _load(config: str | Path | HexaConfig, overrides: Mapping[str, Any] | None) -> HexaConfig:
+    from hexa.config.loader import apply_overrides, load_config, validate
+    from hexa.config.models import HexaConfig
+
+    if isinstance(config, HexaConfig):
+        if not overrides:
+            return config
+        data = apply_overrides(config.model_dump(mode="python"), overrides)
+        result: HexaConfig = validate(HexaConfig, data, "<config>")
+        return result
+    return load_config(config, overrides)
+
+
+class Robot:
+    """A hexapod driven by hexa (see the module docstring). Build with :meth:`from_config`."""
+
+    def __init__(
+        self,
+        config: HexaConfig,
+        backend: Backend,
+        plugins: PluginManager,
+        *,
+        telemetry: str | Path | None = None,
+    ) -> None:
+        self.config = config
+        self.backend = backend
+        self.plugins = plugins
+        self.kinematics = BodyKinematics(config.robot)
+        self.joints = JointTable(config.robot)
+        self.events = EventBus()
+        self.odometry = Odometry(self.kinematics, BodyPose(z=config.body_height_m))
+        gait_cfg = config.gait
+        self.gait: Gait = plugins.create(
+            "gait", gait_cfg.name, robot=config.robot, gait=gait_cfg, params=gait_cfg.params
+        )
+        leveler_name = config.plugins.leveler or self.gait.default_leveler
+        self.leveler: Leveler = plugins.create("leveler", leveler_name, robot=config.robot,
+                                               params={})
+        detector_name = config.plugins.contact_detector or self.gait.default_detector
+        self.detector: ContactDetector | None = None
+        if detector_name is not None:
+            self.detector = plugins.create(
+                "contact_detector", detector_name, robot=config.robot,
+                thresholds=config.calibration, params=gait_cfg.params,
+            )
+        self.telemetry_path = telemetry or config.telemetry.file
+        self.progress = GaitProgress()
+        self._bus: Bus | None = None
+        self._loop: ControlLoop | None = None
+        self._ctx: GaitContext | None = None
+        self._recording: Recording | None = None
+        self._gait_task: asyncio.Task[None] | None = None
+        self._stop_requested = False
+        self._interrupted = False
+        self._started_at: float | None = None
+        self._wall_start = 0.0
+
+    @classmethod
+    def from_config(
+        cls,
+        config: str | Path | HexaConfig,
+        *,
+        port: str | None = None,
+        plugins: PluginManager | None = None,
+        overrides: Mapping[str, Any] | None = None,
+        telemetry: str | Path | None = None,
+    ) -> Robot:
+        """Assemble a robot from a YAML file or a :class:`HexaConfig`.
+
+        ``port`` runs the config against a serial port instead of its backend (or
+        ``"loopback"``: an in-process emulator without physics); ``overrides`` sets dotted
+        fields (``{"gait.stride_m": 0.05}``); ``telemetry`` records the run to that MCAP file.
+        Raises :class:`ConfigError` (field named) for a bad config or unknown plugin.
+        """
+        from hexa.config.loader import check_plugin_names
+        from hexa.plugins import PluginManager
+
+        cfg = _load(config, overrides)
+        manager = plugins or PluginManager(block=cfg.plugins.block)
+        check_plugin_names(cfg, manager, config if not hasattr(config, "robot") else "<config>")
+        backend = open_backend(cfg, manager, port=port)
+        return cls(cfg, backend, manager, telemetry=telemetry)
+
+    # -- lifecycle ----------------------------------------------------------------------------
+
+    @property
+    def virtual(self) -> bool:
+        """True on the twin: the robot must run on a virtual-time loop."""
+        return self.backend.virtual
+
+    @property
+    def loop(self) -> ControlLoop:
+        if self._loop is None:
+            raise RuntimeError("robot not started: use `async with robot:`")
+        return self._loop
+
+    @property
+    def context(self) -> GaitContext:
+        """The context the gait, leveler and detector run with (after start)."""
+        if self._ctx is None:
+            raise RuntimeError("robot not started: use `async with robot:`")
+        return self._ctx
+
+    @property
+    def bus(self) -> Bus:
+        if self._bus is None:
+            raise RuntimeError("robot not started: use `async with robot:`")
+        return self._bus
+
+    async def start(self) -> None:
+        """Open the backend and bus, configure the servos, start the control loop."""
+        if self.backend.virtual:
+            loop = asyncio.get_running_loop()
+            if not clock.is_virtual():
+                raise ConfigError(
+                    "the twin runs in virtual time: run the program with hexa.run(...) "
+                    "or on a hexa.sim.virtual_time.VirtualTimeLoop", field="backend.kind",
+                )
+            self.backend.t0 = loop.time()
+            loop.set_advance(self.backend.advance)  # type: ignore[attr-defined]
+        self._wall_start = clock.wall()
+        self._started_at = clock.now()
+        cfg = self.config.bus
+        bus = Bus(
+            self.backend.transport,
+            retry=RetryPolicy(max_attempts=1 + cfg.retries),
+            timing=Timing(cfg.timeout_margin_ms / 1e3, cfg.timeout_margin_factor),
+        )
+        await bus.start()
+        self._bus = bus
+        try:
+            await lifecycle.configure_servos(bus, self.joints, self.config)
+            self._loop = ControlLoop(bus, self.joints, self.config.gait.t_con_ms / 1e3,
+                                     events=self.events)
+            self._ctx = GaitContext(
+                self.config, self.kinematics, self.joints, self._loop, self.odometry,
+                self.events, self.leveler, self.detector, self.progress,
+            )
+            if self.telemetry_path is not None:
+                self._recording = Recording.open(self, self.telemetry_path)
+            self._loop.start()
+        except BaseException:
+            await self.aclose()
+            raise
+
+    async def aclose(self) -> None:
+        """Stop the gait (cancelling it mid-phase if need be), the control loop and the bus."""
+        with contextlib.suppress(Exception):
+            await self.stop_gait(now=True)
+        try:
+            if self._loop is not None:
+                with contextlib.suppress(Exception):
+                    await self._loop.stop()
+            if self._bus is not None:
+                await self._bus.aclose()
+        finally:
+            if self._recording is not None:
+                self._recording.close()
+            self.events.close()
+            if self.backend.virtual and clock.is_virtual():
+                asyncio.get_running_loop().set_advance(None)  # type: ignore[attr-defined]
+
+    async def __aenter__(self) -> Robot:
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.aclose()
+
+    # -- posture and torque -------------------------------------------------------------------
+
+    async def torque_on(self) -> None:
+        """Goals to the present positions, then torque on every servo."""
+        await lifecycle.torque_on(self.context)
+
+    async def torque_off(self) -> None:
+        """Torque off every servo (stand down first, or the robot drops)."""
+        await self.stop_gait(now=True)
+        await lifecycle.torque_off(self.context)
+
+    async def stand_up(self) -> None:
+        """Torque on, then stand in the nominal stance at the body height."""
+        await lifecycle.torque_on(self.context)
+        await lifecycle.stand_up(self.context)
+
+    async def stand_down(self) -> None:
+        """Stop any gait, lower lifted feet, lower the trunk to sitting height."""
+        await self.stop_gait(now=True)
+        await lifecycle.stand_down(self.context, self.gait.order)
+
+    # -- walking ------------------------------------------------------------------------------
+
+    @property
+    def walking(self) -> bool:
+        return self._gait_task is not None and not self._gait_task.done()
+
+    def _until(self, limits: WalkLimits) -> Any:
+        t0, c0 = clock.now(), self.progress.cycles
+        origin = self._origin()
+
+        def done() -> bool:
+            if self._stop_requested or self._interrupted or self.backend.fell():
+                return True
+            if limits.duration_s is not None and clock.now() - t0 >= limits.duration_s:
+                return True
+            if limits.gait_cycles is not None and self.progress.cycles - c0 >= limits.gait_cycles:
+                return True
+            return limits.distance_m is not None and self._along(origin) >= limits.distance_m
+
+        return done
+
+    async def walk(
+        self,
+        *,
+        duration_s: float | None = None,
+        distance_m: float | None = None,
+        gait_cycles: int | None = None,
+    ) -> GaitProgress:
+        """Walk with the configured gait until the first limit is reached (the config's
+        ``run`` section when none is given), a fall (twin) or :meth:`stop_gait`. Stops between
+        steps, so the last step completes. Cancelling it stops the gait mid-phase."""
+        if duration_s is None and distance_m is None and gait_cycles is None:
+            run = self.config.run
+            duration_s, distance_m, gait_cycles = run.duration_s, run.distance_m, run.gait_cycles
+        self.start_gait(WalkLimits(duration_s, distance_m, gait_cycles))
+        task = self._gait_task
+        assert task is not None
+        try:
+            await asyncio.shield(task)
+        except asyncio.CancelledError:
+            await self.stop_gait(now=True)
+            raise
+        finally:
+            if task.done() and self._gait_task is task:
+                self._gait_task = None
+        return self.progress
+
+    def request_stop(self) -> None:
+        """Ask the gait to stop after its current step, now or when it starts (safe from a
+        signal handler); :attr:`stop_requested` stays true."""
+        self._interrupted = True
+
+    @property
+    def stop_requested(self) -> bool:
+        return self._interrupted
+
+    def start_gait(self, limits: WalkLimits | None = None) -> None:
+        """Start walking in the background until :meth:`stop_gait` (or ``limits``)."""
+        if self.walking:
+            raise RuntimeError("a gait is already running")
+        self._stop_requested = False
+        until = self._until(limits or WalkLimits())
+        self._gait_task = asyncio.get_running_loop().create_task(
+            self.gait.run(self.context, until), name=f"gait:{self.gait.name}"
+        )
+
+    async def stop_gait(self, *, now: bool = False) -> None:
+        """Stop walking: after the current step, or at once (mid-phase) with ``now``.
+
+        Re-raises the gait's error if it failed (e.g. SafeStop, KinematicsError)."""
+        task = self._gait_task
+        if task is None:
+            return
+        self._stop_requested = True
+        if now and not task.done():
+            task.cancel()
+        try:
+            await asyncio.wait({task})
+        finally:
+            self._gait_task = None
+        if not task.cancelled() and task.exception() is not None:
+            raise task.exception()  # type: ignore[misc]
+
+    # -- state --------------------------------------------------------------------------------
+
+    async def joint_state(self) -> list[JointReading]:
+        """Every joint's set point and present position, read in one control tick."""
+        await self.context.tick(read=self.joints.ids)
+        return self.joints.snapshot()
+
+    async def body_state(self) -> BodyState:
+        """The trunk's estimated (and on the twin, true) pose, tilt and whether it fell."""
+        return BodyState(
+            clock.now(), self.odometry.body, self.backend.trunk_pose(), self.backend.tilt(),
+            self.backend.fell(), dict(self.odometry.feet),
+        )
+
+    def heading(self) -> float:
+        """Walking direction in the world [rad]: trunk yaw plus ``gait.direction_deg``."""
+        pose = self.backend.trunk_pose() or self.odometry.body
+        return pose.yaw + math.radians(self.config.gait.direction_deg)
+
+    def _origin(self) -> tuple[float, float, float]:
+        pose = self.backend.trunk_pose() or self.odometry.body
+        return (pose.x, pose.y, self.heading())
+
+    def _along(self, origin: tuple[float, float, float]) -> float:
+        pose = self.backend.trunk_pose() or self.odometry.body
+        x0, y0, heading = origin
+        return (pose.x - x0) * math.cos(heading) + (pose.y - y0) * math.sin(heading)

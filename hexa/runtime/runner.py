@@ -1,0 +1,104 @@
+"""Running a program on a robot with the right event loop, and the ``hexa run`` session.
+
+:func:`run` builds the robot from a config and runs ``main(robot)`` on a virtual-time loop for
+the twin, on a normal asyncio loop for a serial port. :func:`session` is what ``hexa run``
+does: stand up, walk to the run's limit (or a stop request, a fault, a fall), stand down,
+torque off, and summarise.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from collections.abc import Awaitable, Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
+
+from hexa import clock
+from hexa.errors import HexaError
+from hexa.events import RunStarted, RunStopped
+from hexa.runtime.robot import Robot, WalkLimits
+from hexa.runtime.summary import RunSummary, mark, summarize
+from hexa.sim.virtual_time import run_virtual
+
+if TYPE_CHECKING:
+    from hexa.config.models import HexaConfig
+
+T = TypeVar("T")
+
+
+def run(
+    main: Callable[[Robot], Awaitable[T]],
+    config: str | Path | HexaConfig,
+    *,
+    port: str | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    telemetry: str | Path | None = None,
+) -> T:
+    """Assemble the robot ``config`` describes, run ``main(robot)`` inside ``async with robot``
+    on the loop the backend needs (virtual time for the twin), and return its result."""
+    robot = Robot.from_config(config, port=port, overrides=overrides, telemetry=telemetry)
+
+    async def enter() -> T:
+        async with robot:
+            return await main(robot)
+
+    if robot.virtual:
+        return run_virtual(enter())
+    return asyncio.run(enter())
+
+
+run_on_twin = run
+"""The same as :func:`run` (the twin is the default backend)."""
+
+
+async def session(
+    robot: Robot,
+    limits: WalkLimits | None = None,
+    *,
+    on_started: Callable[[Robot], None] | None = None,
+) -> RunSummary:
+    """Stand up, walk until ``limits`` (default: the config's ``run`` section), a stop request
+    (:meth:`Robot.request_stop`), a fault or a fall; then stand down, torque off, summarise.
+
+    A :class:`HexaError` while walking (SafeStop, an unreachable foothold) ends the walk with
+    reason ``fault``; the robot is still stood down if the bus allows. Cancellation (a second
+    Ctrl-C) propagates after a best-effort torque off.
+    """
+    run_cfg = robot.config.run
+    limits = limits or WalkLimits(run_cfg.duration_s, run_cfg.distance_m, run_cfg.gait_cycles)
+    started_at, wall_start = clock.now(), clock.wall()
+    reason, message = "done", ""
+    await robot.stand_up()
+    start = mark(robot)
+    robot.context.publish(RunStarted(time=clock.now(), gait=robot.gait.name))
+    robot.plugins.hook.hexa_run_started(config=robot.config, robot=robot)
+    if on_started is not None:
+        on_started(robot)
+    try:
+        await robot.walk(
+            duration_s=limits.duration_s, distance_m=limits.distance_m,
+            gait_cycles=limits.gait_cycles,
+        )
+        if robot.stop_requested:
+            reason = "interrupted"
+    except HexaError as exc:
+        reason, message = "fault", str(exc)
+    except asyncio.CancelledError:
+        with contextlib.suppress(Exception):
+            await asyncio.shield(robot.torque_off())
+        raise
+    end = mark(robot)
+    if reason == "done" and robot.backend.fell():
+        reason = "fell"
+    robot.context.publish(RunStopped(time=clock.now(), reason=reason, message=message))
+    try:
+        await robot.stand_down()
+        await robot.torque_off()
+    except HexaError as exc:
+        if reason != "fault":
+            reason, message = "fault", str(exc)
+    summary = summarize(robot, start, end, reason=reason, message=message,
+                        started_at=started_at, wall_start=wall_start)
+    robot.plugins.hook.hexa_run_finished(summary=summary.as_dict())
+    return summary

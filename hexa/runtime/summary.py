@@ -1,0 +1,110 @@
+"""The run summary: what ``hexa run --json`` prints last, and what a benchmark compares.
+
+Everything but ``wall_time_s`` is a function of the configuration alone on the twin (virtual
+time, seeded faults), so two runs of one config give equal summaries apart from wall time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from hexa import clock
+
+if TYPE_CHECKING:
+    from hexa.runtime.robot import Robot
+
+
+@dataclass(frozen=True, slots=True)
+class WalkMark:
+    """Where and when a walk started (see :func:`mark`)."""
+
+    time: float
+    x: float
+    y: float
+    yaw: float
+    heading: float
+    cycles: int
+    steps: int
+    strikes: int
+    overruns: int
+
+
+def mark(robot: Robot) -> WalkMark:
+    """The trunk's pose, walking direction and the gait's counters now."""
+    pose = robot.backend.trunk_pose() or robot.odometry.body
+    p = robot.progress
+    return WalkMark(clock.now(), pose.x, pose.y, pose.yaw, robot.heading(), p.cycles, p.steps,
+                    p.foot_strikes, robot.loop.overruns)
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    """One run, in numbers (keys of :meth:`as_dict` are the JSON keys)."""
+
+    gait: str
+    backend: str
+    reason: str
+    """``done``, ``interrupted``, ``fault`` or ``fell``."""
+    sim_time_s: float
+    """Loop-clock time from start to end of the run (virtual on the twin) [s]."""
+    wall_time_s: float
+    walk_time_s: float
+    distance_m: float
+    """Trunk displacement along the walking direction while walking [m]."""
+    speed_cm_s: float
+    lateral_m: float
+    """Trunk displacement across the walking direction (left positive) [m]."""
+    yaw_deg: float
+    """Trunk yaw change while walking [deg]."""
+    gait_cycles: int
+    steps: int
+    foot_strikes: int
+    fell: bool
+    t_con_ms: float | None
+    """Median achieved control period [ms]."""
+    overruns: int
+    """Control ticks that overran t_con while walking."""
+    bus: dict[str, int] = field(default_factory=dict)
+    message: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def summarize(
+    robot: Robot, start: WalkMark, end: WalkMark, *, reason: str, message: str = "",
+    started_at: float = 0.0, wall_start: float = 0.0,
+) -> RunSummary:
+    """The summary of a walk from ``start`` to ``end`` of a run begun at loop time
+    ``started_at`` and wall time ``wall_start``."""
+    dx, dy = end.x - start.x, end.y - start.y
+    c, s = math.cos(start.heading), math.sin(start.heading)
+    along = dx * c + dy * s
+    across = -dx * s + dy * c
+    walk_time = end.time - start.time
+    stats = robot.bus.stats
+    period = robot.loop.median_period_s()
+    fell = robot.backend.fell()
+    return RunSummary(
+        gait=robot.gait.name or robot.config.gait.name,
+        backend=robot.backend.kind,
+        reason="fell" if fell and reason == "done" else reason,
+        sim_time_s=round(clock.now() - started_at, 6),
+        wall_time_s=round(clock.wall() - wall_start, 3),
+        walk_time_s=round(walk_time, 6),
+        distance_m=round(along, 6),
+        speed_cm_s=round(100 * along / walk_time, 4) if walk_time > 0 else 0.0,
+        lateral_m=round(across, 6),
+        yaw_deg=round(math.degrees(math.remainder(end.yaw - start.yaw, math.tau)), 4),
+        gait_cycles=end.cycles - start.cycles,
+        steps=end.steps - start.steps,
+        foot_strikes=end.strikes - start.strikes,
+        fell=fell,
+        t_con_ms=None if period is None else round(period * 1e3, 6),
+        overruns=end.overruns - start.overruns,
+        bus={"transactions": stats.transactions, "timeouts": stats.timeouts,
+             "corrupt": stats.corrupt, "retries": stats.retries, "failures": stats.failures},
+        message=message,
+    )
