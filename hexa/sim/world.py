@@ -57,6 +57,9 @@ class World:
         self._qd = self.data.qvel[self.rm.dof]
         self._scale = self.rm.tick_sign * TICKS_PER_RAD
         self._pos = self.rm.tick_zero.copy()
+        self._zero = self.rm.tick_zero
+        self._ctrl = self.data.ctrl
+        self._sensordata = self.data.sensordata
         self._gain = self.rm.tick_sign * self.bank.drive_torque
         self._imu = (self.rm.imu_quat, self.rm.imu_gyro, self.rm.imu_acc)
         self.stance_ticks = self._stance_ticks()
@@ -115,14 +118,13 @@ class World:
         """One physics step with the servo law."""
         pos = self._pos
         np.multiply(self._q, self._scale, out=pos)
-        pos += self.rm.tick_zero
-        duty = self.bank.control(pos)
-        np.multiply(duty, self._gain, out=self.data.ctrl)
+        pos += self._zero
+        np.multiply(self.bank.control(pos), self._gain, out=self._ctrl)
         mujoco.mj_step(self.model, self.data)
         k = self.steps
         self.steps = k + 1
         if k % self._decimation == 0:
-            sd = self.data.sensordata
+            sd = self._sensordata
             q, g, a = self._imu
             self.imu.record(k * self.dt, sd[q], sd[g], sd[a])
         if self.steps % HEAT_EVERY == 0:
