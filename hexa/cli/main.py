@@ -21,6 +21,7 @@ COMMANDS = [
     "scan",
     "plugins",
     "telemetry",
+    "run",
 ]
 
 

@@ -1,0 +1,162 @@
+"""``hexa run CONFIG``: stand up, walk to the run's limit, stand down, torque off, summarise.
+
+The run ends at the config's ``run`` limit (or ``--duration``), on Ctrl-C / SIGTERM (after the
+current step; a second one stops at once), on a fault, or when the twin falls. ``--port`` runs
+the same config against a serial port (a real robot, or ``hexa emulate --world``) instead of
+its backend. On a terminal a progress line is kept on stderr; ``--json`` prints the summary as
+one JSON object, last, on stdout. Exit code: 0 done, 130 interrupted, 1 fault or fall.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import math
+import signal
+import sys
+from collections.abc import Callable
+from typing import Any, TextIO
+
+from hexa import clock
+from hexa.errors import ConfigError
+from hexa.runtime.control_loop import Tick
+from hexa.runtime.robot import Robot
+from hexa.runtime.runner import run as run_robot
+from hexa.runtime.runner import session
+from hexa.runtime.summary import RunSummary
+
+EXIT_CODES = {"done": 0, "interrupted": 130, "fault": 1, "fell": 1}
+PROGRESS_EVERY_S = 0.25
+"""Wall-clock seconds between progress line updates."""
+
+
+def register(subparsers: Any) -> None:
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        "run", help="walk the robot (the twin by default) as a config says",
+        description=__doc__.splitlines()[0] if __doc__ else None,
+    )
+    parser.add_argument("config", metavar="CONFIG", help="run configuration (YAML)")
+    parser.add_argument(
+        "--duration", metavar="S", help="walk S seconds instead of the config's run limits"
+    )
+    parser.add_argument(
+        "--port", metavar="PATH", help="serial port of a real robot or `hexa emulate --world`"
+    )
+    parser.add_argument("--telemetry", metavar="FILE", help="record the run to this MCAP file")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON, last")
+    parser.set_defaults(func=run)
+
+
+def _duration(text: str | None) -> dict[str, Any]:
+    if text is None:
+        return {}
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{text!r} is not a number of seconds", field="--duration") from None
+    if not value > 0:
+        raise ConfigError(f"{text} must be positive", field="--duration")
+    return {"run.duration_s": value, "run.distance_m": None, "run.gait_cycles": None}
+
+
+class Progress:
+    """The live progress line on a terminal (stderr), refreshed at most every 0.25 s."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.robot: Robot | None = None
+        self._next = 0.0
+        self._origin: tuple[float, float, float, float] | None = None
+        self.shown = False
+
+    def start(self, robot: Robot) -> None:
+        self.robot = robot
+        pose = robot.backend.trunk_pose() or robot.odometry.body
+        self._origin = (clock.now(), pose.x, pose.y, robot.heading())
+        robot.loop.add_listener(self.on_tick)
+
+    def on_tick(self, tick: Tick) -> None:
+        wall = clock.wall()
+        if wall < self._next or self.robot is None or self._origin is None:
+            return
+        self._next = wall + PROGRESS_EVERY_S
+        robot, (t0, x0, y0, heading) = self.robot, self._origin
+        pose = robot.backend.trunk_pose() or robot.odometry.body
+        d = (pose.x - x0) * math.cos(heading) + (pose.y - y0) * math.sin(heading)
+        t = tick.time - t0
+        speed = 100 * d / t if t > 0 else 0.0
+        p = robot.progress
+        self.stream.write(
+            f"\r{robot.gait.name}: t {t:7.1f} s  distance {d:+.3f} m  {speed:+5.2f} cm/s  "
+            f"cycles {p.cycles}  strikes {p.foot_strikes}  "
+        )
+        self.stream.flush()
+        self.shown = True
+
+    def finish(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _signals(robot: Robot, task: asyncio.Task[Any]) -> Callable[[], None]:
+    """First SIGINT/SIGTERM: stop after the current step; second: stop at once."""
+    loop = asyncio.get_running_loop()
+    hits = 0
+
+    def handler() -> None:
+        nonlocal hits
+        hits += 1
+        if hits == 1:
+            robot.request_stop()
+        else:
+            task.cancel()
+
+    installed = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        try:
+            loop.add_signal_handler(sig, handler)
+            installed.append(sig)
+        except (NotImplementedError, RuntimeError, ValueError):  # not the main thread
+            pass
+
+    def remove() -> None:
+        for sig in installed:
+            loop.remove_signal_handler(sig)
+
+    return remove
+
+
+def _human(summary: RunSummary) -> str:
+    d = summary.as_dict()
+    lines = [f"{summary.gait} on {summary.backend}: {summary.reason}"
+             + (f" ({summary.message})" if summary.message else "")]
+    for key in ("distance_m", "speed_cm_s", "yaw_deg", "gait_cycles", "foot_strikes", "fell",
+                "t_con_ms", "overruns", "sim_time_s", "wall_time_s"):
+        lines.append(f"  {key:14} {d[key]}")
+    bus = summary.bus
+    lines.append("  bus            " + ", ".join(f"{k} {v}" for k, v in bus.items()))
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    overrides = _duration(args.duration)
+    progress = Progress(sys.stderr) if sys.stderr.isatty() else None
+
+    async def main(robot: Robot) -> RunSummary:
+        task = asyncio.current_task()
+        assert task is not None
+        remove = _signals(robot, task)
+        try:
+            return await session(robot, on_started=progress.start if progress else None)
+        finally:
+            remove()
+            if progress is not None:
+                progress.finish()
+
+    summary = run_robot(
+        main, args.config, port=args.port, overrides=overrides, telemetry=args.telemetry
+    )
+    print(json.dumps(summary.as_dict()) if args.json else _human(summary))
+    return EXIT_CODES.get(summary.reason, 1)
