@@ -14,14 +14,14 @@ from hexa.gaits import Gait
 from hexa.hookspecs import Factory, hookimpl
 
 
-def tripod(**kwargs: Any) -> Gait:
+def tripod_gait(**kwargs: Any) -> Gait:
     """Three legs swing, three support: (lf, rm, lr) then (rf, lm, rr)."""
     from hexa_plugins.gaits.tripod import TripodGait
 
     return TripodGait(**kwargs)
 
 
-def pentapod(**kwargs: Any) -> Gait:
+def pentapod_gait(**kwargs: Any) -> Gait:
     """One leg swings, five support: lf, rm, lr, rf, lm, rr."""
     from hexa_plugins.gaits.pentapod import PentapodGait
 
@@ -30,4 +30,5 @@ def pentapod(**kwargs: Any) -> Gait:
 
 @hookimpl
 def hexa_add_gaits() -> Mapping[str, Factory]:
-    return {"tripod": tripod, "pentapod": pentapod}
+    # factories are not named like their submodules: importing a submodule rebinds that name
+    return {"tripod": tripod_gait, "pentapod": pentapod_gait}
