@@ -1,0 +1,140 @@
+"""Both Protocol 1.0 parsers under arbitrary byte streams in arbitrary chunking (hypothesis),
+and a smoke run of the atheris harness fuzz/fuzz_parser.py without atheris.
+
+Properties: no exception; after every feed the buffer is below one maximal packet; every byte
+is accounted for (discarded, returned in a packet, or still buffered); nothing returned that is
+not in the stream; well-formed packets between 0xFF-free garbage all come out, in order.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import random
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from hexa.emulator.framing import InstructionParser
+from hexa.protocol.packet import MAX_PARAMS, OVERHEAD, Packet, PacketParser, encode_status
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_harness() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("fuzz_parser", ROOT / "fuzz" / "fuzz_parser.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("fuzz_parser", module)
+    spec.loader.exec_module(module)
+    return module
+
+
+harness = load_harness()
+
+status = st.builds(
+    encode_status, st.integers(0, 0xFE), st.integers(0, 0xFF), st.binary(max_size=12)
+)
+wire_part = st.one_of(
+    status,
+    status.map(lambda b: b[:-1]),  # truncated
+    status.map(lambda b: b[:-1] + bytes(((b[-1] + 1) & 0xFF,))),  # bad checksum
+    st.binary(max_size=16),
+    st.just(b"\xff\xff"),
+    st.just(b"\xff\xff\xff"),
+    st.binary(min_size=1, max_size=3).map(lambda b: b"\xff\xff" + b),  # a header and a bit
+)
+streams = st.one_of(st.binary(max_size=1500), st.lists(wire_part, max_size=30).map(b"".join))
+cuts = st.lists(st.integers(1, 300), max_size=40)
+gaps = st.lists(st.sampled_from([0.0, 1e-4, 0.05, 0.2]), max_size=40)
+
+
+def pieces(stream: bytes, sizes: list[int], pauses: list[float]) -> list[tuple[bytes, float]]:
+    out: list[tuple[bytes, float]] = []
+    pos, now = 0, 0.0
+    for i in range(len(stream) + 1):
+        if pos >= len(stream):
+            break
+        size = sizes[i] if i < len(sizes) else len(stream)
+        now += pauses[i] if i < len(pauses) else 0.0
+        out.append((stream[pos : pos + size], now))
+        pos += size
+    return out
+
+
+FUZZ = settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@FUZZ
+@given(streams, cuts, gaps)
+def test_packet_parser_survives_any_stream_in_any_chunking(
+    stream: bytes, sizes: list[int], pauses: list[float]
+) -> None:
+    harness.check_packet_parser(stream, pieces(stream, sizes, pauses))
+
+
+@FUZZ
+@given(streams, cuts, gaps)
+def test_instruction_parser_survives_any_stream_in_any_chunking(
+    stream: bytes, sizes: list[int], pauses: list[float]
+) -> None:
+    harness.check_instruction_parser(stream, pieces(stream, sizes, pauses))
+
+
+@FUZZ
+@given(
+    st.lists(st.tuples(st.binary(max_size=10).map(lambda b: b.replace(b"\xff", b"")), status),
+             max_size=12),
+    cuts,
+)
+def test_good_packets_between_ff_free_garbage_all_come_out(
+    parts: list[tuple[bytes, bytes]], sizes: list[int]
+) -> None:
+    stream = b"".join(noise + packet for noise, packet in parts)
+    parser = PacketParser()
+    out = []
+    for piece, _ in pieces(stream, sizes, []):
+        out += parser.feed(piece)
+    assert [encode_status(p.servo_id, p.code, p.params) for p in out] == [p for _, p in parts]
+    assert len(parser) == 0
+
+
+def test_64_kib_of_header_heavy_noise_in_small_pieces_stays_bounded() -> None:
+    rng = random.Random(5)
+    alphabet = b"\xff\xff\xff\x00\x02\x04\xfd\xfe"
+    stream = bytes(rng.choice(alphabet) for _ in range(1 << 16))
+    packets, frames = PacketParser(), InstructionParser()
+    high_p = high_f = 0
+    for i in range(0, len(stream), 7):
+        piece = stream[i : i + 7]
+        packets.feed(piece)
+        frames.feed(piece, i * 1e-6)
+        high_p, high_f = max(high_p, len(packets)), max(high_f, len(frames))
+    assert high_p < MAX_PARAMS + OVERHEAD
+    assert high_f < 0xFF + 4
+
+
+def test_the_harness_runs_without_atheris_over_its_corpus_and_random_inputs() -> None:
+    assert harness.smoke(300, [ROOT / "fuzz" / "corpus"]) == 300 + len(
+        list((ROOT / "fuzz" / "corpus").iterdir())
+    )
+
+
+@FUZZ
+@given(st.binary(max_size=2000))
+def test_the_harness_target_on_arbitrary_inputs(data: bytes) -> None:
+    harness.test_one_input(data)
+
+
+def test_the_harness_target_catches_an_unbounded_parser(monkeypatch: pytest.MonkeyPatch) -> None:
+    class Hoarder(PacketParser):
+        def feed(self, data: bytes | bytearray | memoryview) -> list[Packet]:
+            self._buf += data
+            return []
+
+    monkeypatch.setattr(harness, "PacketParser", Hoarder)
+    with pytest.raises(AssertionError, match="PacketParser holds"):
+        harness.test_one_input(b"\x00\x00\x00\x00" + b"\x01" * 400)
