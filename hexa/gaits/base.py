@@ -131,14 +131,19 @@ class Gait(abc.ABC):
 
     async def swing_group(self, ctx: GaitContext, group: Sequence[str]) -> list[SwingOutcome]:
         """One swing coroutine per leg, concurrently; returns when every one has ended."""
+        stance = [leg for leg in ctx.odometry.legs if leg not in group]
         async with asyncio.TaskGroup() as tg:
-            tasks = [tg.create_task(self.swing(ctx, leg), name=f"swing:{leg}") for leg in group]
+            tasks = [
+                tg.create_task(self.swing(ctx, leg, stance), name=f"swing:{leg}") for leg in group
+            ]
         return [t.result() for t in tasks]
 
-    async def swing(self, ctx: GaitContext, leg: str) -> SwingOutcome:
-        """Up, forward, down (the seam), then stance; holds the leg's joints throughout."""
+    async def swing(
+        self, ctx: GaitContext, leg: str, stance_legs: Sequence[str]
+    ) -> SwingOutcome:
+        """Up, forward, down (the seam), then stance; holds the leg's joints throughout.
+        ``stance_legs`` (the legs not swinging) carry the support plane footholds lie on."""
         owner = f"swing:{leg}"
-        stance_legs = [name for name in ctx.odometry.legs if name != leg]
         foothold = self.foothold(ctx, leg, stance_legs)
         start = ctx.odometry.foot(leg)
         top_z = max(start[2], foothold[2]) + self.gait.swing_height_m
