@@ -270,11 +270,12 @@ class Robot:
     def _until(self, limits: WalkLimits) -> Any:
         t0, c0 = clock.now(), self.progress.cycles
         origin = self._origin()
+        slack = self.config.gait.t_con_ms / 2e3  # a duration counts in whole ticks
 
         def done() -> bool:
             if self._stop_requested or self._interrupted or self.backend.fell():
                 return True
-            if limits.duration_s is not None and clock.now() - t0 >= limits.duration_s:
+            if limits.duration_s is not None and clock.now() - t0 >= limits.duration_s - slack:
                 return True
             if limits.gait_cycles is not None and self.progress.cycles - c0 >= limits.gait_cycles:
                 return True
