@@ -113,7 +113,7 @@ def test_the_twin_refuses_a_wall_clock_loop() -> None:
         async with robot:
             pass
 
-    with pytest.raises(ConfigError, match="backend.kind: the twin runs in virtual time"):
+    with pytest.raises(ConfigError, match=r"backend\.kind: the twin runs in virtual time"):
         asyncio.run(main())
 
 
