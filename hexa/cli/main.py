@@ -21,6 +21,8 @@ COMMANDS = [
     "scan",
     "plugins",
     "telemetry",
+    "experiment",
+    "render",
     "run",
 ]
 
