@@ -1,0 +1,89 @@
+"""``hexa run`` on the twin: the JSON summary, option errors, telemetry, Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from hexa.cli.main import main
+from hexa.telemetry.summary import summarize
+
+ROOT = Path(__file__).resolve().parents[1]
+FLAT = str(ROOT / "config" / "sim-flat.yaml")
+KEYS = {"sim_time_s", "wall_time_s", "distance_m", "gait_cycles", "foot_strikes", "fell",
+        "t_con_ms", "bus"}
+
+
+def test_json_summary_is_printed_last(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    recording = tmp_path / "flat.mcap"
+    code = main(["run", FLAT, "--duration", "2.4", "--json", "--telemetry", str(recording)])
+    out = capsys.readouterr().out.strip().splitlines()
+    summary = json.loads(out[-1])
+    assert code == 0
+    assert set(summary) >= KEYS
+    assert set(summary["bus"]) >= {"transactions", "timeouts", "corrupt", "retries"}
+    assert summary["reason"] == "done" and summary["fell"] is False
+    assert summary["gait_cycles"] == 1 and summary["distance_m"] > 0.02
+    assert summary["t_con_ms"] == pytest.approx(10.0)
+    recorded = summarize(recording)
+    assert recorded["complete"] and recorded["events"]["RunStarted"] == 1
+    assert recorded["events"]["RunStopped"] == 1
+
+
+def test_human_summary(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", FLAT, "--duration", "1.2"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("tripod on sim: done") and "distance_m" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--duration", "soon"], "--duration: 'soon' is not a number of seconds"),
+        (["--duration", "-3"], "--duration: -3 must be positive"),
+        (["--port", "/dev/hexa-no-such-port"], "/dev/hexa-no-such-port: cannot open"),
+    ],
+)
+def test_user_errors_are_one_line_exit_2(
+    argv: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", FLAT, *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_unknown_config_field_is_named(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("gait: {name: tripod, strid_m: 0.04}\n")
+    assert main(["run", str(bad)]) == 2
+    assert "gait.strid_m: unknown field" in capsys.readouterr().err
+
+
+def test_ctrl_c_stops_after_the_step_and_stands_down(tmp_path: Path) -> None:
+    recording = tmp_path / "run.mcap"  # created just before the signal handlers go in
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "hexa.cli.main", "run", FLAT, "--duration", "600", "--json",
+         "--telemetry", str(recording)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not recording.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.0)  # walking by now
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["reason"] == "interrupted" and summary["fell"] is False
+    assert summary["walk_time_s"] < 600
