@@ -9,11 +9,11 @@ from typing import Any
 import pytest
 
 from hexa.config import GaitConfig, HexaConfig
-from hexa.errors import ConfigError
+from hexa.errors import ConfigError, SafeStop
 from hexa.events import FootStrike, GaitCycle, LevelingDone, PhaseChange, Subscription
 from hexa.gaits import SwingDown, SwingDownStep
 from hexa.plugins import PluginManager
-from hexa.runtime import Robot
+from hexa.runtime import Robot, WalkLimits, session
 from hexa.sim.virtual_time import run_virtual
 
 BASE = HexaConfig()
@@ -190,3 +190,27 @@ def test_cancel_mid_swing_leaves_no_task_and_no_owner() -> None:
         return len(asyncio.all_tasks()) - 1
 
     assert run_virtual(main()) == 0
+
+
+class FailingDetector(HalfwayDetector):
+    def step(self, step: SwingDownStep) -> FootStrike | None:
+        raise SafeStop(f"leg {step.leg}: detector gave up", leg=step.leg)
+
+
+def test_a_leg_error_surfaces_as_itself_and_ends_the_session_as_a_fault() -> None:
+    manager = PluginManager()
+    manager.register(_DetectorPlugin(), "test_detector")
+    manager.register(type("P", (), {"hexa_add_contact_detectors": staticmethod(
+        lambda: {"failing": FailingDetector})})(), "test_failing")
+    config = _config().model_copy(
+        update={"plugins": BASE.plugins.model_copy(update={"contact_detector": "failing"})}
+    )
+    robot = Robot.from_config(config, port="loopback", plugins=manager)
+
+    async def main() -> tuple[str, str]:
+        async with robot:
+            summary = await session(robot, WalkLimits(gait_cycles=1))
+            return summary.reason, summary.message
+
+    reason, message = run_virtual(main())
+    assert reason == "fault" and message == "leg lf: detector gave up"

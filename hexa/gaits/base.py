@@ -26,7 +26,7 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
-from hexa.errors import ConfigError, KinematicsError
+from hexa.errors import ConfigError, HexaError, KinematicsError
 from hexa.events import FootStrike, GaitCycle, PhaseChange
 from hexa.gaits.contracts import SwingDown, SwingDownStep, SwingEnd, SwingOutcome, Ticks3
 from hexa.gaits.motion import move_feet
@@ -38,6 +38,19 @@ if TYPE_CHECKING:
     from hexa.gaits.context import GaitContext
 
 LegOrder = list[tuple[str, ...]]
+
+
+def _first_error(group: BaseExceptionGroup[BaseException]) -> BaseException:
+    """The first leaf of ``group``, preferring a HexaError (its one-line message names the leg
+    or servo)."""
+    leaves: list[BaseException] = []
+
+    def walk(g: BaseExceptionGroup[BaseException]) -> None:
+        for exc in g.exceptions:
+            walk(exc) if isinstance(exc, BaseExceptionGroup) else leaves.append(exc)
+
+    walk(group)
+    return next((e for e in leaves if isinstance(e, HexaError)), leaves[0])
 
 
 class Gait(abc.ABC):
@@ -132,10 +145,14 @@ class Gait(abc.ABC):
     async def swing_group(self, ctx: GaitContext, group: Sequence[str]) -> list[SwingOutcome]:
         """One swing coroutine per leg, concurrently; returns when every one has ended."""
         stance = [leg for leg in ctx.odometry.legs if leg not in group]
-        async with asyncio.TaskGroup() as tg:
-            tasks = [
-                tg.create_task(self.swing(ctx, leg, stance), name=f"swing:{leg}") for leg in group
-            ]
+        try:
+            async with asyncio.TaskGroup() as tg:
+                tasks = [
+                    tg.create_task(self.swing(ctx, leg, stance), name=f"swing:{leg}")
+                    for leg in group
+                ]
+        except ExceptionGroup as errors:  # one leg's error surfaces as itself
+            raise _first_error(errors) from None
         return [t.result() for t in tasks]
 
     async def swing(
