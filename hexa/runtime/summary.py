@@ -29,6 +29,8 @@ class WalkMark:
     steps: int
     strikes: int
     overruns: int
+    odometry_yaw: float
+    """The odometry's yaw, never wrapped: it unwraps the true yaw's change."""
 
 
 def mark(robot: Robot) -> WalkMark:
@@ -36,7 +38,7 @@ def mark(robot: Robot) -> WalkMark:
     pose = robot.backend.trunk_pose() or robot.odometry.body
     p = robot.progress
     return WalkMark(clock.now(), pose.x, pose.y, pose.yaw, robot.heading(), p.cycles, p.steps,
-                    p.foot_strikes, robot.loop.overruns)
+                    p.foot_strikes, robot.loop.overruns, robot.odometry.body.yaw)
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,7 +59,7 @@ class RunSummary:
     lateral_m: float
     """Trunk displacement across the walking direction (left positive) [m]."""
     yaw_deg: float
-    """Trunk yaw change while walking [deg]."""
+    """Trunk yaw change while walking, turns counted (720 = two turns left) [deg]."""
     gait_cycles: int
     steps: int
     foot_strikes: int
@@ -84,6 +86,8 @@ def summarize(
     along = dx * c + dy * s
     across = -dx * s + dy * c
     walk_time = end.time - start.time
+    turned = end.odometry_yaw - start.odometry_yaw
+    yaw = turned + math.remainder(end.yaw - start.yaw - turned, math.tau)
     stats = robot.bus.stats
     period = robot.loop.median_period_s()
     fell = robot.backend.fell()
@@ -97,7 +101,7 @@ def summarize(
         distance_m=round(along, 6),
         speed_cm_s=round(100 * along / walk_time, 4) if walk_time > 0 else 0.0,
         lateral_m=round(across, 6),
-        yaw_deg=round(math.degrees(math.remainder(end.yaw - start.yaw, math.tau)), 4),
+        yaw_deg=round(math.degrees(yaw), 4),
         gait_cycles=end.cycles - start.cycles,
         steps=end.steps - start.steps,
         foot_strikes=end.strikes - start.strikes,
