@@ -1,0 +1,141 @@
+"""One walk of the twin as a pure run: config overrides + seed → traverse, speed and IMU figures.
+
+Shared by Fig. 5, Table 1 and the sweep. A run builds a :class:`~hexa.runtime.Robot` from
+``HexaConfig`` defaults with the experiment's dotted ``hexa`` overrides (the seed sets the
+terrain seed ``backend.sim.seed`` and the run seed ``seed``), stands it up, then walks to the
+run's ``limits`` while a control-loop listener samples the twin's true trunk position every
+tick and drains the 400 Hz IMU. Reported (all from simulated time, so equal on any host):
+
+- ``distance_m``, ``walk_time_s``, ``traverse_time_s`` (first time the trunk was ``distance_m``
+  of the limits ahead, None if never), ``velocity_m_s`` (mean over whole ``window_s`` windows,
+  as the paper's 5 s windows; the overall mean when the walk is shorter than one window);
+- ``fell``, ``reason`` (``done``, ``fell`` or ``fault: …``), gait cycles and foot strikes;
+- ``roll_deg``, ``pitch_deg``, ``acc_z`` — five-number summaries [min, q1, median, q3, max] of
+  the IMU's roll, pitch and vertical specific force with their means removed, and their
+  standard deviations (``*_std``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hexa.errors import HexaError
+
+if TYPE_CHECKING:
+    from hexa.config.models import HexaConfig
+    from hexa.runtime import Robot
+    from hexa.runtime.control_loop import Tick
+
+
+def hexa_config(overrides: dict[str, Any], seed: int) -> HexaConfig:
+    """``HexaConfig`` defaults with ``overrides`` (dotted paths) and the seed applied."""
+    from hexa.config.loader import apply_overrides, validate
+    from hexa.config.models import HexaConfig
+
+    data = apply_overrides({}, {"backend.sim.seed": seed, "seed": seed, **overrides})
+    config: HexaConfig = validate(HexaConfig, data, "<experiment>")
+    return config
+
+
+def five_numbers(values: np.ndarray[Any, Any]) -> list[float]:
+    """[min, q1, median, q3, max] of ``values`` (empty: five zeros)."""
+    if len(values) == 0:
+        return [0.0] * 5
+    q = np.percentile(values, [0, 25, 50, 75, 100])
+    return [float(v) for v in q]
+
+
+@dataclass(slots=True)
+class _Sampler:
+    """Loop listener: trunk x/y and IMU samples, from when it is attached."""
+
+    robot: Robot
+    t: list[float] = field(default_factory=list)
+    xy: list[tuple[float, float]] = field(default_factory=list)
+    roll: list[np.ndarray[Any, Any]] = field(default_factory=list)
+    pitch: list[np.ndarray[Any, Any]] = field(default_factory=list)
+    acc_z: list[np.ndarray[Any, Any]] = field(default_factory=list)
+
+    def __call__(self, tick: Tick) -> None:
+        backend = self.robot.backend
+        pose = backend.trunk_pose()
+        if pose is not None:
+            self.t.append(tick.time)
+            self.xy.append((pose.x, pose.y))
+        imu = backend.drain_imu()
+        if imu is not None and len(imu):
+            self.roll.append(np.degrees(imu.roll))
+            self.pitch.append(np.degrees(imu.pitch))
+            self.acc_z.append(imu.acc[:, 2].copy())
+
+
+def _imu_figures(sampler: _Sampler) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for name, chunks in (("roll_deg", sampler.roll), ("pitch_deg", sampler.pitch),
+                         ("acc_z", sampler.acc_z)):
+        values = np.concatenate(chunks) if chunks else np.zeros(0)
+        values = values - values.mean() if len(values) else values
+        out[name] = five_numbers(values)
+        out[f"{name}_std"] = float(values.std()) if len(values) else 0.0
+    out["imu_samples"] = int(sum(len(c) for c in sampler.acc_z))
+    return out
+
+
+def _motion_figures(sampler: _Sampler, heading: float, goal: float | None,
+                    window_s: float) -> dict[str, Any]:
+    if len(sampler.t) < 2:
+        return {"distance_m": 0.0, "walk_time_s": 0.0, "traverse_time_s": None,
+                "velocity_m_s": 0.0, "window_velocities_m_s": []}
+    t = np.array(sampler.t) - sampler.t[0]
+    xy = np.array(sampler.xy)
+    along = (xy[:, 0] - xy[0, 0]) * math.cos(heading) + (xy[:, 1] - xy[0, 1]) * math.sin(heading)
+    traverse = None
+    if goal is not None and along.max() >= goal:
+        traverse = float(t[int(np.argmax(along >= goal))])
+    end = traverse if traverse is not None else float(t[-1])
+    edges = np.arange(0.0, end - window_s + 1e-9, window_s)
+    windows = [float((np.interp(a + window_s, t, along) - np.interp(a, t, along)) / window_s)
+               for a in edges]
+    mean = float(np.mean(windows)) if windows else float(np.interp(end, t, along) / max(end, 1e-9))
+    return {"distance_m": float(along[-1]), "walk_time_s": float(t[-1]),
+            "traverse_time_s": traverse, "velocity_m_s": mean, "window_velocities_m_s": windows}
+
+
+def walk_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
+    """One walk (see the module docstring). ``config``: ``hexa`` (dotted overrides),
+    ``limits`` (``duration_s``/``distance_m``/``gait_cycles``) and ``window_s``."""
+    from hexa.runtime import run
+
+    cfg = hexa_config(dict(config.get("hexa", {})), seed)
+    limits = dict(config.get("limits", {}))
+    window_s = float(config.get("window_s", 5.0))
+
+    async def main(robot: Robot) -> dict[str, Any]:
+        await robot.stand_up()
+        robot.backend.drain_imu()
+        sampler = _Sampler(robot)
+        remove = robot.loop.add_listener(sampler)
+        heading = robot.heading()
+        reason = "done"
+        try:
+            await robot.walk(**limits)
+        except HexaError as exc:
+            reason = f"fault: {exc}"
+        finally:
+            remove()
+        fell = robot.backend.fell()
+        return {
+            "reason": "fell" if fell and reason == "done" else reason,
+            "fell": fell,
+            "gait_cycles": robot.progress.cycles,
+            "foot_strikes": robot.progress.foot_strikes,
+            **_motion_figures(sampler, heading, limits.get("distance_m"), window_s),
+            **_imu_figures(sampler),
+        }
+
+    result: dict[str, Any] = run(main, cfg)
+    return result
