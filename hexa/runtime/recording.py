@@ -30,6 +30,8 @@ class Recording:
         self._events: Subscription[Event] = robot.events.subscribe(maxsize=100_000)
         self._bus_period = 1.0 / robot.config.telemetry.bus_stats_rate_hz
         self._next_bus = 0.0
+        self._write_twin = getattr(sink, "write_twin_state", None)
+        """The sink's optional twin-state writer (``/twin/qpos``, for ``hexa render``)."""
         self._remove = robot.loop.add_listener(self.on_tick)
         self.closed = False
 
@@ -63,6 +65,8 @@ class Recording:
         backend = self.robot.backend
         pose = backend.trunk_pose() or self.robot.odometry.body
         sink.write_pose(t, pose.as_tuple())
+        if backend.twin is not None and self._write_twin is not None:
+            self._write_twin(t, backend.twin.world.data.qpos)
         imu = backend.drain_imu()
         if imu is not None:
             offset = backend.t0

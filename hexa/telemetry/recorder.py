@@ -7,6 +7,10 @@ Channels (topic → schema):
 - ``/trunk/pose`` (``foxglove.PoseInFrame`` plus flat ``x y z roll pitch yaw``): the twin's trunk.
 - ``/imu`` (``hexa.Imu``): accelerometer [m/s²], gyroscope [rad/s], orientation quaternion.
 - ``/bus/stats`` (``hexa.BusStats``): the bus counters (``BusStats.as_dict()``).
+- ``/twin/qpos`` (``hexa.TwinState``): the twin's whole MuJoCo ``qpos`` (trunk free joint, then
+  the 18 hinges in servo order) at the pose rate — what ``hexa render`` replays. Optional for a
+  sink: :class:`McapRecorder` and :class:`SinkGroup` have ``write_twin_state``; the runtime
+  calls it only on sinks that do.
 
 Written incrementally: messages gather in a chunk that is compressed and flushed to the file
 once it holds ``chunk_size`` bytes or spans ``flush_interval_s`` of log time, so a crash loses
@@ -59,6 +63,9 @@ SCHEMAS: dict[str, dict[str, Any]] = {
         "accel": _VEC3, "gyro": _VEC3,
         "orientation": {"type": ["array", "null"], "items": _NUMBER},
     }),
+    "hexa.TwinState": _object("hexa.TwinState", {
+        "qpos": {"type": "array", "items": _NUMBER},
+    }),
     "hexa.BusStats": _object(
         "hexa.BusStats",
         {k: {"type": "integer"} for k in ("transactions", "timeouts", "corrupt", "retries")},
@@ -67,7 +74,8 @@ SCHEMAS: dict[str, dict[str, Any]] = {
 }
 
 TOPIC_SCHEMAS = {"/events": "hexa.Event", "/trunk/pose": "foxglove.PoseInFrame",
-                 "/imu": "hexa.Imu", "/bus/stats": "hexa.BusStats"}
+                 "/imu": "hexa.Imu", "/bus/stats": "hexa.BusStats",
+                 "/twin/qpos": "hexa.TwinState"}
 
 
 @runtime_checkable
@@ -243,6 +251,12 @@ class McapRecorder:
                    "orientation": None if orientation is None else [float(v) for v in orientation]}
         self._write("/imu", "hexa.Imu", time, message)
 
+    def write_twin_state(self, time: float, qpos: Sequence[float]) -> None:
+        """The twin's MuJoCo ``qpos`` (thinned to the pose rate), for replaying the run."""
+        if not self._due("pose", "twin", time):
+            return
+        self._write("/twin/qpos", "hexa.TwinState", time, {"qpos": [float(v) for v in qpos]})
+
     def write_bus_stats(self, time: float, stats: Mapping[str, Any]) -> None:
         """A snapshot of the bus counters (``BusStats.as_dict()``)."""
         if not self._due("bus", "bus", time):
@@ -299,6 +313,13 @@ class SinkGroup:
     def write_bus_stats(self, time: float, stats: Mapping[str, Any]) -> None:
         for sink in self.sinks:
             sink.write_bus_stats(time, stats)
+
+    def write_twin_state(self, time: float, qpos: Sequence[float]) -> None:
+        """Forwarded to the sinks that record twin state (see the module docstring)."""
+        for sink in self.sinks:
+            write = getattr(sink, "write_twin_state", None)
+            if write is not None:
+                write(time, qpos)
 
     def write_metadata(self, name: str, data: Mapping[str, str]) -> None:
         for sink in self.sinks:
