@@ -161,8 +161,6 @@ def test_the_watchdog_does_not_disturb_a_healthy_walk(tmp_path: Path) -> None:
 # -- the command line ----------------------------------------------------------------------
 
 
-@pytest.mark.xfail(strict=True, reason="hexa run does not use hexa.runtime.safety yet: an "
-                   "open-loop gait never reads, so a silent servo goes unnoticed (exit 0)")
 def test_hexa_run_stops_on_a_silent_servo(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -179,7 +177,7 @@ def test_hexa_run_stops_on_a_silent_servo_the_gait_reads(
     path = config(tmp_path, "{silence: [{id: 5, at_s: 2.0}]}", "adaptive", 4.0)
     code, summary = hexa_json(capsys, "run", str(path), "--duration", "6", "--json")
     assert code == 1 and summary["reason"] == "fault"
-    assert str(summary["message"]).startswith("servo 5 (lm.femur): 5 reads in a row failed")
+    assert "servo 5 (lm.femur): 5 reads in a row failed" in str(summary["message"])
     assert "Traceback" not in capsys.readouterr().err
 
 
@@ -200,8 +198,7 @@ def start_run(path: Path, recording: Path) -> subprocess.Popen[str]:
 @pytest.mark.parametrize(
     ("signum", "code"),
     [
-        pytest.param(signal.SIGTERM, 143, marks=pytest.mark.xfail(
-            strict=True, reason="hexa run exits 130 for SIGTERM too (EXIT_CODES['interrupted'])")),
+        (signal.SIGTERM, 143),
         (signal.SIGINT, 130),
     ],
     ids=["SIGTERM", "SIGINT"],

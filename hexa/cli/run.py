@@ -4,7 +4,7 @@ The run ends at the config's ``run`` limit (or ``--duration``), on Ctrl-C / SIGT
 current step; a second one stops at once), on a fault, or when the twin falls. ``--port`` runs
 the same config against a serial port (a real robot, or ``hexa emulate --world``) instead of
 its backend. On a terminal a progress line is kept on stderr; ``--json`` prints the summary as
-one JSON object, last, on stdout. Exit code: 0 done, 130 interrupted, 1 fault or fall.
+one JSON object, last, on stdout. Exit code: 0 done, 130 on SIGINT, 143 on SIGTERM, 1 fault or fall.
 """
 
 from __future__ import annotations
@@ -100,15 +100,16 @@ class Progress:
             self.stream.flush()
 
 
-def _signals(robot: Robot, task: asyncio.Task[Any]) -> Callable[[], None]:
-    """First SIGINT/SIGTERM: stop after the current step; second: stop at once."""
+def _signals(
+    robot: Robot, task: asyncio.Task[Any], received: list[int]
+) -> Callable[[], None]:
+    """First SIGINT/SIGTERM: stop after the current step; second: stop at once. Each signal
+    number is appended to ``received`` (the exit code is 128 + the first one)."""
     loop = asyncio.get_running_loop()
-    hits = 0
 
-    def handler() -> None:
-        nonlocal hits
-        hits += 1
-        if hits == 1:
+    def handler(signum: int) -> None:
+        received.append(signum)
+        if len(received) == 1:
             robot.request_stop()
         else:
             task.cancel()
@@ -116,7 +117,7 @@ def _signals(robot: Robot, task: asyncio.Task[Any]) -> Callable[[], None]:
     installed = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         try:
-            loop.add_signal_handler(sig, handler)
+            loop.add_signal_handler(sig, handler, int(sig))
             installed.append(sig)
         except (NotImplementedError, RuntimeError, ValueError):  # not the main thread
             pass
@@ -143,11 +144,12 @@ def _human(summary: RunSummary) -> str:
 def run(args: argparse.Namespace) -> int:
     overrides = _duration(args.duration)
     progress = Progress(sys.stderr) if sys.stderr.isatty() else None
+    received: list[int] = []
 
     async def main(robot: Robot) -> RunSummary:
         task = asyncio.current_task()
         assert task is not None
-        remove = _signals(robot, task)
+        remove = _signals(robot, task, received)
         try:
             return await session(robot, on_started=progress.start if progress else None)
         finally:
@@ -159,4 +161,8 @@ def run(args: argparse.Namespace) -> int:
         main, args.config, port=args.port, overrides=overrides, telemetry=args.telemetry
     )
     print(json.dumps(summary.as_dict()) if args.json else _human(summary))
+    if summary.reason in ("fault", "fell") and summary.message:
+        print(f"hexa run: {summary.message}", file=sys.stderr)
+    if summary.reason == "interrupted" and received:
+        return 128 + received[0]
     return EXIT_CODES.get(summary.reason, 1)

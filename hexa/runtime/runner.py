@@ -18,6 +18,7 @@ from hexa import clock
 from hexa.errors import HexaError
 from hexa.events import RunStarted, RunStopped
 from hexa.runtime.robot import Robot, WalkLimits
+from hexa.runtime.safety import safe_stop, walk_safely
 from hexa.runtime.summary import RunSummary, mark, summarize
 from hexa.sim.virtual_time import run_virtual
 
@@ -75,15 +76,21 @@ async def session(
     robot.plugins.hook.hexa_run_started(config=robot.config, robot=robot)
     if on_started is not None:
         on_started(robot)
+    loop_dead = False
     try:
-        await robot.walk(
-            duration_s=limits.duration_s, distance_m=limits.distance_m,
+        await walk_safely(
+            robot, duration_s=limits.duration_s, distance_m=limits.distance_m,
             gait_cycles=limits.gait_cycles,
         )
         if robot.stop_requested:
             reason = "interrupted"
     except HexaError as exc:
         reason, message = "fault", str(exc)
+        if robot.loop.failure() is not None or getattr(exc, "servo_id", None) is not None:
+            # a persistent servo fault: the control loop is gone or must not be trusted;
+            # hold, lower the trunk and cut torque directly on the bus
+            loop_dead = True
+            message = (await safe_stop(robot, exc)).message
     except asyncio.CancelledError:
         with contextlib.suppress(Exception):
             await asyncio.shield(robot.torque_off())
@@ -92,12 +99,13 @@ async def session(
     if reason == "done" and robot.backend.fell():
         reason = "fell"
     robot.context.publish(RunStopped(time=clock.now(), reason=reason, message=message))
-    try:
-        await robot.stand_down()
-        await robot.torque_off()
-    except HexaError as exc:
-        if reason != "fault":
-            reason, message = "fault", str(exc)
+    if not loop_dead:
+        try:
+            await robot.stand_down()
+            await robot.torque_off()
+        except HexaError as exc:
+            if reason != "fault":
+                reason, message = "fault", str(exc)
     summary = summarize(robot, start, end, reason=reason, message=message,
                         started_at=started_at, wall_start=wall_start)
     robot.plugins.hook.hexa_run_finished(summary=summary.as_dict())
