@@ -101,9 +101,17 @@ async def stand_up(ctx: GaitContext) -> None:
             h = sit_height(ctx)
             sit = ctx.kinematics.set_points_trunk(_stance_trunk(ctx, h))
             await move_joints(ctx, OWNER, start, sit, POSTURE_S)
-            ctx.odometry.reset(BodyPose(z=h))
+            _reset_on_ground(ctx, h)
             await move_body(ctx, OWNER, BodyPose(z=ctx.body_height), POSTURE_S)
-    ctx.odometry.reset(BodyPose(z=ctx.body_height))
+    _reset_on_ground(ctx, ctx.body_height)
+
+
+def _reset_on_ground(ctx: GaitContext, height: float) -> None:
+    """Odometry: trunk ``height`` over the origin, feet under their stance points on the
+    ground (z = 0) — not at the description's stance height, which differs from ``height``
+    when sitting or when ``gait.body_height_m`` overrides it."""
+    ctx.odometry.reset(BodyPose(z=height))
+    ctx.odometry.feet = ctx.kinematics.feet_in_world(_stance_trunk(ctx, height), ctx.odometry.body)
 
 
 async def settle_feet(
