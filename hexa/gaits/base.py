@@ -191,7 +191,7 @@ class Gait(abc.ABC):
         ids = ctx.joints.leg_ids(leg)
         swing = SwingDown(
             leg, ids, self._ticks(ctx, leg, top), self._ticks(ctx, leg, target),
-            ctx.steps(self.gait.t_des_s), ctx.t_con, ctx.now(),
+            self.swing_down_steps(ctx, top, foothold, target), ctx.t_con, ctx.now(),
         )
         if ctx.detector is not None:
             ctx.detector.begin(swing)
@@ -220,6 +220,11 @@ class Gait(abc.ABC):
         """Where the swing-down aims, and how reaching it is reported: the open-loop gaits aim
         at the nominal foothold ("nominal"); an adaptive gait aims lower ("bottom")."""
         return foothold, "nominal"
+
+    def swing_down_steps(self, ctx: GaitContext, top: Vec3, foothold: Vec3, target: Vec3) -> int:
+        """How many t_con steps the swing-down from ``top`` to ``target`` takes: t_des / t_con
+        (eq. 1). An adaptive gait aiming below ``foothold`` may stretch it to keep the speed."""
+        return ctx.steps(self.gait.t_des_s)
 
     def swing_down_reads(self, ctx: GaitContext, swing: SwingDown) -> Sequence[int]:
         """Servo ids read at every swing-down step: the detector's choice, none without one."""
