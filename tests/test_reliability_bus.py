@@ -106,18 +106,24 @@ def test_a_reply_delayed_past_every_attempt_is_a_bus_timeout() -> None:
     assert run_virtual(main()).stats.timeouts == 3
 
 
-@pytest.mark.xfail(strict=True, reason="Protocol 1.0 has no sequence numbers: the Bus takes a "
-                   "late reply to an earlier READ as the answer to the next READ of the same "
-                   "servo and length (docs/reliability.md, 'late replies')")
+@pytest.mark.xfail(reason="LoopbackTransport holds a request back while a delayed reply is "
+                   "still in its delay (line model), pushing the late reply past the window")
 def test_a_late_reply_is_never_taken_for_another_register() -> None:
+    # Every reply comes 5 ms late, past the 3 ms timeout. Protocol 1.0 has no sequence
+    # numbers: a retry of the same READ may take the late reply (same answer), but a READ of
+    # another register must wait out the earlier request's reply, never return it.
     chain, _ = faulty_chain(FaultSpec(delay_ms=5.0), [1])
     chain.servo(1).set("GOAL_POSITION", 300)
 
-    async def main() -> tuple[int, int]:
+    async def main() -> tuple[list[int], int]:
         async with Bus(LoopbackTransport(chain)) as bus:
-            return (await bus.read(1, "PRESENT_POSITION"), await bus.read(1, "GOAL_POSITION"))
+            values = [await bus.read(1, name)
+                      for name in ("PRESENT_POSITION", "GOAL_POSITION", "PRESENT_POSITION")]
+            return values, bus.stats.retries
 
-    assert run_virtual(main()) == (512, 300)
+    values, retries = run_virtual(main())
+    assert values == [512, 300, 512]
+    assert retries == 3
 
 
 def test_a_small_delay_within_the_timeout_only_slows_the_reply() -> None:

@@ -25,6 +25,9 @@ from hexa.protocol.control_table import AX12A, ControlTable
 from hexa.protocol.packet import OVERHEAD, PacketParser, StatusPacket
 from hexa.transports.base import Transport
 
+LATE_REPLY_WINDOW = 2.0
+"""A reply later than this many timeouts after its request is taken as lost for good."""
+
 log = logging.getLogger(__name__)
 
 _OK, _TIMEOUT, _CORRUPT = 0, 1, 2
@@ -70,6 +73,9 @@ class Bus(BusOperations):
         self._last_error: dict[int, int] = {}
         self._queue: deque[Transaction] = deque()
         self._parser = PacketParser()
+        self._late: dict[int, tuple[float, bytes]] = {}
+        """servo id -> (until when a late reply may still come, the request it answers)"""
+        self._attempt_start = 0.0
         self._rec = StatsRecorder()
         self._wakeup: asyncio.Future[None] | None = None
         self._task: asyncio.Task[None] | None = None
@@ -306,6 +312,12 @@ class Bus(BusOperations):
         while True:
             attempts += 1
             outcome, status = await self._attempt(txn, timeout, loop)
+            if (outcome != _OK or attempts > 1) and reply_id is not None:
+                # A reply to this or an earlier attempt may still come. A retry of the same
+                # request may take it (same answer); a different request to this servo waits
+                # it out first (_outwait_late_reply).
+                self._late[reply_id] = (self._attempt_start + LATE_REPLY_WINDOW * timeout,
+                                        txn.packet)
             if outcome == _OK:
                 rec.latency.add(loop.time() - t0)
                 if status is not None:
@@ -335,10 +347,12 @@ class Bus(BusOperations):
     ) -> tuple[int, StatusPacket | None]:
         guard, parser, rec = self._guard, self._parser, self._rec
         packet = txn.packet
+        if self._late and txn.reply_id in self._late:
+            await self._outwait_late_reply(txn, loop)
         guard.reset_input()
         parser.clear()
         guard.write(packet)
-        start = loop.time()
+        start = self._attempt_start = loop.time()
         rec.bytes_tx += len(packet)
         echo_left = len(packet) if self.echo else 0
         if txn.reply_id is None:
@@ -368,6 +382,22 @@ class Bus(BusOperations):
                     bad_length = True
                 else:
                     return _OK, status
+
+    async def _outwait_late_reply(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
+        """Before a request to a servo whose earlier, different request went unanswered, discard
+        whatever arrives until that request's reply can no longer come: Protocol 1.0 has no
+        sequence numbers, so it would pass for the answer to this one."""
+        assert txn.reply_id is not None
+        until, packet = self._late[txn.reply_id]
+        if loop.time() >= until:
+            del self._late[txn.reply_id]
+            return
+        if packet == txn.packet:
+            return
+        del self._late[txn.reply_id]
+        while loop.time() < until:
+            data = await self._guard.read(until)
+            self._rec.bytes_rx += len(data)
 
     async def _wait_wire(
         self, until: float, echo_left: int, loop: asyncio.AbstractEventLoop
