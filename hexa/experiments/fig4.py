@@ -99,7 +99,7 @@ def _swing(config: dict[str, Any], seed: int, post_leg: str,
         hold_then_swing(twin.transport(), robot, swing, settle_s=float(config["settle_s"])),
         advance=watch.advance,
     )
-    contact = None if watch.first is None else watch.first - trace.origin
+    contact = None if watch.first is None else round(watch.first - trace.origin, 9)
     return trace, contact
 
 
@@ -123,7 +123,7 @@ def run(config: dict[str, Any], seed: int) -> Result:
     upto = errors if detected is None else errors[: detected + 1]
     peak = max(abs(e) for e in upto if e is not None)
     strike_s = None if detected is None else trace.done[detected]
-    delay = None if strike_s is None or contact is None else strike_s - contact
+    delay = None if strike_s is None or contact is None else round(strike_s - contact, 9)
     return {
         "t_con_ms": config["t_con_ms"],
         "epsilon_ticks": epsilon,
@@ -144,7 +144,7 @@ def run(config: dict[str, Any], seed: int) -> Result:
 
 def _mean(values: list[float | None]) -> float | None:
     known = [v for v in values if v is not None]
-    return statistics.fmean(known) if known else None
+    return round(statistics.fmean(known), 9) if known else None
 
 
 def reduce(config: dict[str, Any], results: list[Result]) -> dict[str, Any]:

@@ -23,7 +23,8 @@ OWNER = "experiment"
 
 @dataclass(slots=True)
 class SwingTrace:
-    """Per swing-down step: tick start, femur set point written, femur read, read done [s]."""
+    """Per swing-down step: tick start, femur set point written, femur read, read done [s]
+    (times to the nanosecond)."""
 
     t: list[float] = field(default_factory=list)
     set_point: list[int] = field(default_factory=list)
@@ -79,8 +80,8 @@ async def hold_then_swing(
                     tick = await loop.next_tick(read=[femur])
                     if t0 is None:
                         t0 = trace.origin = tick.time
-                    trace.t.append(tick.time - t0)
+                    trace.t.append(round(tick.time - t0, 9))
                     trace.set_point.append(set_points[1])
                     trace.position.append(tick.positions.get(femur))
-                    trace.done.append(tick.finished - t0)
+                    trace.done.append(round(tick.finished - t0, 9))
     return trace
