@@ -16,6 +16,7 @@ import re
 import shutil
 import subprocess
 import sys
+import types
 from collections.abc import Iterator
 from dataclasses import dataclass
 from fnmatch import fnmatch
@@ -24,11 +25,14 @@ from typing import Any
 
 import pytest
 
-from hexa.config import GaitConfig, HexaConfig, load_with_plugins
+from hexa.config import GaitConfig, HexaConfig, PluginsConfig, load_with_plugins
 from hexa.errors import ConfigError
 from hexa.events import FootStrike
 from hexa.gaits import ContactDetector, Leveler, SwingDown, SwingDownStep
 from hexa.plugins import PluginManager
+from hexa.runtime.robot import Robot, WalkLimits
+from hexa.runtime.runner import session
+from hexa.sim.virtual_time import run_virtual
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "docs" / "examples" / "hexa-gait-ripple"
@@ -214,6 +218,7 @@ def test_the_guides_snippets_meet_their_contracts(
     assert gait.order == [("lr", "rm"), ("lm", "rf"), ("lf", "rr")]
     assert gait.swing_down_target(None, "lf", (0.2, 0.1, 0.0)) == ((0.2, 0.1, -0.02), "bottom")
     assert isinstance(gait.on_swing_down_step(None, _step(20)), FootStrike)
+    assert gait.on_swing_down_step(None, _step(20, k=1)) is None
     assert gait.on_swing_down_step(None, _step(5)) is None
 
     make = snippets["FemurLag"]["hexa_add_contact_detectors"]()["femur-lag"]
@@ -229,3 +234,32 @@ def test_the_guides_snippets_meet_their_contracts(
 
     leveler = snippets["Glide"]["hexa_add_levelers"]()["glide"](robot=config.robot, params={})
     assert isinstance(leveler, Leveler)
+
+
+def test_the_seam_snippet_walks_on_the_twin_with_the_snippet_leveler(
+    monkeypatch: pytest.MonkeyPatch, forget_package: None
+) -> None:
+    """FeelingRipple and Glide registered in-process (no install), two gait cycles."""
+    monkeypatch.syspath_prepend(str(PACKAGE / "src"))
+    snippets = _snippets()
+    feeling = snippets["FeelingRipple"]["FeelingRipple"]
+    plugin = types.SimpleNamespace(
+        hexa_add_gaits=lambda: {"feeling-ripple": feeling},
+        hexa_add_levelers=snippets["Glide"]["hexa_add_levelers"],
+    )
+    pm = PluginManager()
+    pm.register(plugin, "snippets")
+    config = HexaConfig(
+        gait=GaitConfig(name="feeling-ripple", t_con_ms=10),
+        plugins=PluginsConfig(leveler="glide"),
+    )
+    robot = Robot.from_config(config, plugins=pm)
+
+    async def walk() -> dict[str, Any]:
+        async with robot:
+            return (await session(robot, WalkLimits(gait_cycles=2))).as_dict()
+
+    summary = run_virtual(walk())
+    assert (summary["reason"], summary["message"]) == ("done", "")
+    assert summary["gait_cycles"] == 2 and summary["foot_strikes"] >= 3
+    assert summary["distance_m"] > 0.03 and summary["fell"] is False
