@@ -95,6 +95,13 @@ class PluginsConfig(_Section):
     leveler: str | None = Field(
         None, description="leveling coordinator; default: the gait's own choice"
     )
+    contact_detector_params: dict[str, Any] = Field(
+        default_factory=dict,
+        description="options of the contact detector (merged over gait.params.detector)",
+    )
+    leveler_params: dict[str, Any] = Field(
+        default_factory=dict, description="options of the leveling coordinator"
+    )
     sinks: list[str] = Field(
         default_factory=lambda: ["mcap"], description="telemetry sinks used when recording"
     )

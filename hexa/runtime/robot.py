@@ -107,14 +107,18 @@ class Robot:
             "gait", gait_cfg.name, robot=config.robot, gait=gait_cfg, params=gait_cfg.params
         )
         leveler_name = config.plugins.leveler or self.gait.default_leveler
-        self.leveler: Leveler = plugins.create("leveler", leveler_name, robot=config.robot,
-                                               params={})
+        self.leveler: Leveler = plugins.create(
+            "leveler", leveler_name, robot=config.robot, params=config.plugins.leveler_params
+        )
         detector_name = config.plugins.contact_detector or self.gait.default_detector
         self.detector: ContactDetector | None = None
         if detector_name is not None:
+            detector_params = {**gait_cfg.params.get("detector", {}),
+                               **config.plugins.contact_detector_params}
             self.detector = plugins.create(
                 "contact_detector", detector_name, robot=config.robot,
-                thresholds=config.calibration, params=gait_cfg.params,
+                thresholds=config.calibration,
+                params={**gait_cfg.params, "detector": detector_params},
             )
         self.telemetry_path = telemetry or config.telemetry.file
         self.progress = GaitProgress()

@@ -44,11 +44,11 @@ class EquilibriumLeveler:
         if params:
             raise ConfigError(
                 "unknown parameter of leveler 'equilibrium' (allowed: duration_s)",
-                field=f"leveler.params.{next(iter(params))}",
+                field=f"plugins.leveler_params.{next(iter(params))}",
             )
         if duration is not None and not (isinstance(duration, int | float) and duration > 0):
             raise ConfigError(
-                "must be a positive number of seconds", field="leveler.params.duration_s"
+                "must be a positive number of seconds", field="plugins.leveler_params.duration_s"
             )
         self.duration_s: float | None = None if duration is None else float(duration)
 
