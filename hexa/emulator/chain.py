@@ -12,9 +12,11 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from hexa.emulator.framing import Frame, InstructionParser
-from hexa.emulator.servo import EmulatedServo
+from hexa.emulator.servo import EmulatedServo, Identity
 from hexa.emulator.shaft import KinematicShaft, ShaftModel
 from hexa.protocol.control_table import register_from_baud
+from hexa.protocol.instructions import Instruction
+from hexa.protocol.packet import BROADCAST_ID
 
 BITS_PER_BYTE = 10
 """8N1: start bit, eight data bits, stop bit."""
@@ -45,15 +47,49 @@ class ReplyFaults(Protocol):
         """Decide what becomes of ``reply``, the answer of ``servo`` to ``frame``."""
 
 
+class _Index:
+    """Who listens on the line, by id, and which shafts move them: rebuilt whenever a
+    servo's id, baud rate or shaft changes (:class:`~hexa.emulator.servo.Identity`)."""
+
+    __slots__ = ("by_id", "epoch", "listening", "shafts")
+
+    def __init__(self, chain: ServoChain) -> None:
+        self.epoch = Identity.epoch
+        self.listening = [s for s in chain._servos if chain.listening(s)]
+        self.by_id: dict[int, list[EmulatedServo]] = {}
+        for servo in self.listening:
+            self.by_id.setdefault(servo.id, []).append(servo)
+        shafts: dict[int, ShaftModel] = {}
+        for servo in chain._servos:
+            if servo.shaft is not None:
+                shafts.setdefault(id(servo.shaft), servo.shaft)
+        self.shafts = list(shafts.values())
+
+
 class ServoChain:
-    """Servos on one line at ``baudrate``: feed request bytes, get replies."""
+    """Servos on one line at ``baudrate``: feed request bytes, get replies.
+
+    Each frame is decoded once and handed only to the servos it concerns: the listeners
+    with its id, every listener for a broadcast; a SYNC WRITE is split once into its slices.
+    """
 
     def __init__(self, servos: Iterable[EmulatedServo], baudrate: int = 1_000_000) -> None:
         self._servos = list(servos)
-        self.baudrate = baudrate
+        self._baudrate = baudrate
         self.faults: ReplyFaults | None = None
         """Consulted per reply when set (see :class:`ReplyFaults`)."""
         self.parser = InstructionParser()
+        self._index: _Index | None = None
+
+    @property
+    def baudrate(self) -> int:
+        """The line's rate; servos at another rate do not hear it."""
+        return self._baudrate
+
+    @baudrate.setter
+    def baudrate(self, value: int) -> None:
+        self._baudrate = value
+        self._index = None
 
     @classmethod
     def kinematic(
@@ -90,6 +126,7 @@ class ServoChain:
     def add(self, servo: EmulatedServo) -> None:
         """Plug one more servo into the chain."""
         self._servos.append(servo)
+        self._index = None
 
     def listening(self, servo: EmulatedServo) -> bool:
         """Whether ``servo`` decodes the line (its baud rate matches the line's)."""
@@ -101,10 +138,17 @@ class ServoChain:
         end of ``data``."""
         replies: list[Reply] = []
         for frame in self.parser.feed(data, now):
-            self._refresh(now)
-            for servo in self._servos:
-                if not self.listening(servo):
-                    continue
+            index = self._current_index()
+            for shaft in index.shafts:
+                shaft.refresh(now)
+            if frame.servo_id != BROADCAST_ID:
+                targets = index.by_id.get(frame.servo_id, ())
+            elif frame.valid and frame.instruction == Instruction.SYNC_WRITE:
+                self._sync_write(index, frame.params, now)
+                continue
+            else:
+                targets = index.listening
+            for servo in targets:
                 servo_id = servo.id
                 status = servo.handle(frame, now)
                 if status is None:
@@ -116,13 +160,26 @@ class ServoChain:
                     replies.append(reply)
         return replies
 
-    def _refresh(self, now: float) -> None:
-        shafts: dict[int, ShaftModel] = {}
-        for servo in self._servos:
-            if servo.shaft is not None:
-                shafts.setdefault(id(servo.shaft), servo.shaft)
-        for shaft in shafts.values():
-            shaft.refresh(now)
+    def _current_index(self) -> _Index:
+        index = self._index
+        if index is None or index.epoch != Identity.epoch:
+            index = self._index = _Index(self)
+        return index
+
+    @staticmethod
+    def _sync_write(index: _Index, params: bytes, now: float) -> None:
+        """Hand each listening servo its slice of a SYNC WRITE (the first slice with its id),
+        in chain order, as :meth:`EmulatedServo.handle` would."""
+        if len(params) < 2:
+            return
+        address, length = params[0], params[1]
+        if length == 0 or (len(params) - 2) % (length + 1):
+            return
+        slices: dict[int, bytes] = {}
+        for start in range(2, len(params), length + 1):
+            slices.setdefault(params[start], params[start + 1 : start + 1 + length])
+        for servo in index.listening:
+            servo.take_sync_write(address, slices.get(servo.id), now)
 
 
 def parse_ids(spec: str, *, low: int = 0, high: int = 253) -> list[int]:

@@ -54,6 +54,10 @@ class InstructionParser:
                 self.discarded += len(self._buf)
                 self._buf.clear()
             self._last = now
+        if not self._buf:
+            frame = _whole_frame(data)
+            if frame is not None:
+                return [frame]
         self._buf += data
         frames: list[Frame] = []
         while (frame := self._next()) is not None:
@@ -91,3 +95,14 @@ class InstructionParser:
                 self.bad_checksums += 1
             del buf[:total]
             return frame
+
+
+def _whole_frame(data: bytes | bytearray) -> Frame | None:
+    """``data`` as one valid frame when it is exactly one (the usual case: one write, one
+    instruction), else ``None`` so the general path decides."""
+    n = len(data)
+    if n < 6 or data[0] != 0xFF or data[1] != 0xFF or data[2] == 0xFF or data[3] + 4 != n:
+        return None
+    if checksum(data[2:-1]) != data[-1]:
+        return None
+    return Frame(data[2], data[4], bytes(data[5:-1]), True)

@@ -19,9 +19,30 @@ if TYPE_CHECKING:
     from hexa.emulator.shaft import ShaftModel
 
 RETURN_DELAY_UNIT_S = 2e-6
+_ID, _BAUD, _DELAY, _LEVEL = 3, 4, 5, 16
+_TEMP_LIMIT, _MIN_VOLTS, _MAX_VOLTS, _SHUTDOWN = 11, 12, 13, 18
+_GOAL, _VOLTS, _TEMP, _LOCK = 30, 42, 43, 47
+_CACHED = frozenset((_ID, _BAUD, _DELAY, _LEVEL))
+"""Addresses whose values the servo keeps as attributes (read on every frame)."""
 HARDWARE_ERRORS = ErrorFlag.INPUT_VOLTAGE | ErrorFlag.OVERHEATING | ErrorFlag.OVERLOAD
 """Error bits that describe the servo's state (as opposed to the last instruction)."""
 _WHEEL_SPEED_MAX = 2047
+_layout: dict[int, dict[str, tuple[int, int]]] = {}
+
+
+def _register_layout(table: ControlTable) -> dict[str, tuple[int, int]]:
+    """Register name → (address, size) of ``table``, built once per table."""
+    layout = _layout.get(id(table))
+    if layout is None:
+        layout = _layout[id(table)] = {r.name: (r.address, r.size) for r in table}
+    return layout
+
+
+class Identity:
+    """A counter bumped whenever any servo's id, baud rate or shaft changes, so a chain can
+    keep its id → servo index until the next bump (see ``ServoChain``)."""
+
+    epoch = 0
 
 
 class EmulatedServo:
@@ -44,9 +65,11 @@ class EmulatedServo:
             raise ValueError(f"servo id {servo_id} outside 0..253")
         self.table = table
         self.firmware = firmware
-        self.shaft: ShaftModel | None = shaft
-        """Moves this servo's shaft; ``None`` leaves it where it is."""
+        self._shaft: ShaftModel | None = shaft
+        self._layout = _register_layout(table)
         self.memory = table.defaults()
+        self._id = self._level = self._baudrate = 0
+        self._return_delay_s = 0.0
         self._owner: list[Register | None] = [None] * table.size
         for reg in table:
             for a in range(reg.address, reg.address + reg.size):
@@ -60,30 +83,57 @@ class EmulatedServo:
 
     def get(self, name: str) -> int:
         """The value of register ``name`` (little-endian)."""
-        reg = self.table[name]
-        return int.from_bytes(self.memory[reg.address : reg.address + reg.size], "little")
+        address, size = self._layout[name]
+        if size == 1:
+            return self.memory[address]
+        return int.from_bytes(self.memory[address : address + size], "little")
 
     def set(self, name: str, value: int) -> None:
         """Store ``value`` in register ``name`` directly: no checks, no side effects.
 
         For shaft models and tests; the master's writes go through :meth:`handle`.
         """
-        reg = self.table[name]
-        self.memory[reg.address : reg.address + reg.size] = value.to_bytes(reg.size, "little")
+        address, size = self._layout[name]
+        self.memory[address : address + size] = value.to_bytes(size, "little")
+        if address in _CACHED:
+            self._sync_cache()
+
+    def _sync_cache(self) -> None:
+        """Re-read the registers kept as attributes after memory at their addresses changed."""
+        memory = self.memory
+        servo_id, baudrate = memory[_ID], baud_from_register(memory[_BAUD])
+        if servo_id != self._id or baudrate != self._baudrate:
+            Identity.epoch += 1
+        self._id, self._baudrate, self._level = servo_id, baudrate, memory[_LEVEL]
+        self._return_delay_s = memory[_DELAY] * RETURN_DELAY_UNIT_S
+
+    @property
+    def shaft(self) -> ShaftModel | None:
+        """Moves this servo's shaft; ``None`` leaves it where it is."""
+        return self._shaft
+
+    @shaft.setter
+    def shaft(self, shaft: ShaftModel | None) -> None:
+        self._shaft = shaft
+        Identity.epoch += 1
 
     @property
     def id(self) -> int:
-        return self.get("ID")
+        return self._id
 
     @property
     def baudrate(self) -> int:
         """The line rate this servo listens at (Baud Rate register)."""
-        return baud_from_register(self.get("BAUD_RATE"))
+        return self._baudrate
 
     @property
     def return_delay_s(self) -> float:
         """Time between the end of an instruction and the start of the status reply."""
-        return self.get("RETURN_DELAY_TIME") * RETURN_DELAY_UNIT_S
+        return self._return_delay_s
+
+    @property
+    def status_return_level(self) -> int:
+        return self._level
 
     # -- alarms -----------------------------------------------------------------------------
 
@@ -98,16 +148,18 @@ class EmulatedServo:
         """Hardware error bits now: those the shaft reported, plus voltage and temperature
         judged against their limits."""
         bits = self._alarm
-        volts = self.get("PRESENT_VOLTAGE")
-        if not self.get("MIN_VOLTAGE_LIMIT") <= volts <= self.get("MAX_VOLTAGE_LIMIT"):
+        memory = self.memory
+        if not memory[_MIN_VOLTS] <= memory[_VOLTS] <= memory[_MAX_VOLTS]:
             bits |= ErrorFlag.INPUT_VOLTAGE
-        if self.get("PRESENT_TEMPERATURE") > self.get("TEMPERATURE_LIMIT"):
+        if memory[_TEMP] > memory[_TEMP_LIMIT]:
             bits |= ErrorFlag.OVERHEATING
         return int(bits)
 
     def _check_shutdown(self) -> None:
         bits = self.error_state()
-        raised = bits & ~self._shutdown_seen & self.get("SHUTDOWN")
+        if bits == self._shutdown_seen:
+            return
+        raised = bits & ~self._shutdown_seen & self.memory[_SHUTDOWN]
         self._shutdown_seen = bits
         if raised:
             self.set("TORQUE_LIMIT", 0)
@@ -122,9 +174,9 @@ class EmulatedServo:
         READ from level 1, everything else at level 2.
         """
         broadcast = packet.servo_id == BROADCAST_ID
-        if not broadcast and packet.servo_id != self.id:
+        if not broadcast and packet.servo_id != self._id:
             return None
-        reply_id, level = self.id, self.get("STATUS_RETURN_LEVEL")
+        reply_id, level = self._id, self._level
         if packet.valid:
             error, data = self._execute(packet, broadcast, now)
         else:
@@ -197,11 +249,19 @@ class EmulatedServo:
         if length == 0 or len(blocks) % (length + 1):
             return
         for start in range(0, len(blocks), length + 1):
-            if blocks[start] == self.id:
+            if blocks[start] == self._id:
                 data = blocks[start + 1 : start + 1 + length]
                 if not self._check_write(address, data):
                     self._apply(address, data, now)
                 return
+
+    def take_sync_write(self, address: int, data: bytes | None, now: float) -> None:
+        """What :meth:`handle` does with a valid SYNC WRITE, given this servo's slice ``data``
+        (``None``: the packet has none for it). The chain parses the packet once and calls
+        this on every listener; a slice that fails the write checks is ignored silently."""
+        if data is not None and not self._check_write(address, data):
+            self._apply(address, data, now)
+        self._check_shutdown()
 
     def _factory_reset(self, now: float) -> int:
         if self.get("LOCK"):
@@ -217,6 +277,7 @@ class EmulatedServo:
             for name in ("PRESENT_POSITION", "PRESENT_VOLTAGE", "PRESENT_TEMPERATURE")
         ] if keep_physical else []
         self.memory[:] = self.table.defaults()
+        self._sync_cache()
         self.set("ID", servo_id)
         self.set("FIRMWARE_VERSION", self.firmware)
         self.set("PRESENT_POSITION", position)
@@ -231,6 +292,8 @@ class EmulatedServo:
         end = address + len(data)
         if not data or end > self.table.size:
             return ErrorFlag.RANGE
+        if address == _GOAL and end in (_GOAL + 2, _GOAL + 4):
+            return self._check_goal(data)
         image = bytearray(self.memory)
         image[address:end] = data
         touched: list[Register] = []
@@ -259,10 +322,27 @@ class EmulatedServo:
                 error |= ErrorFlag.ANGLE_LIMIT
         return error
 
+    def _check_goal(self, data: bytes) -> int:
+        """:meth:`_check_write` of Goal Position (and Moving Speed) alone: the common case."""
+        memory = self.memory
+        goal = data[0] | data[1] << 8
+        cw, ccw = memory[6] | memory[7] << 8, memory[8] | memory[9] << 8
+        wheel = cw == ccw == 0
+        if goal > 1023:
+            return ErrorFlag.RANGE
+        if len(data) == 4 and data[2] | data[3] << 8 > (_WHEEL_SPEED_MAX if wheel else 1023):
+            return ErrorFlag.RANGE
+        if not wheel and not cw <= goal <= ccw:
+            return ErrorFlag.ANGLE_LIMIT
+        return 0
+
     def _apply(self, address: int, data: bytes, now: float) -> None:
-        self.memory[address : address + len(data)] = data
-        if self.shaft is not None:
-            self.shaft.on_write(self, address, len(data), now)
+        end = address + len(data)
+        self.memory[address:end] = data
+        if address <= _LEVEL and end > _ID:
+            self._sync_cache()
+        if self._shaft is not None:
+            self._shaft.on_write(self, address, len(data), now)
 
     def __repr__(self) -> str:
         return f"EmulatedServo(id={self.id}, model={self.get('MODEL_NUMBER')})"

@@ -9,6 +9,7 @@ is the simplest honest model; the compliance dynamics and the MuJoCo twin plug i
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
@@ -28,6 +29,8 @@ MOVING_LOAD_UNITS = 40
 
 _MOTION_REGISTERS = range(6, 10), range(24, 25), range(30, 36)
 """Angle limits, Torque Enable, Goal Position, Moving Speed, Torque Limit."""
+_MOTION_MASK = sum(1 << a for r in _MOTION_REGISTERS for a in r)
+"""The same addresses as a bit mask (bit n: address n)."""
 
 
 def rpm_to_ticks_per_s(rpm: float) -> float:
@@ -37,6 +40,10 @@ def rpm_to_ticks_per_s(rpm: float) -> float:
 
 MAX_TICKS_PER_S = rpm_to_ticks_per_s(NO_LOAD_RPM)
 """≈ 1207 ticks/s: the fastest an AX-12A shaft turns."""
+_TICKS_PER_S_PER_UNIT = rpm_to_ticks_per_s(RPM_PER_SPEED_UNIT)
+_PRESENT, _PRESENT_END, _MOVING = 36, 42, 46
+"""Present Position, Speed, Load (three words from 36) and Moving."""
+_STATUS = struct.Struct("<HHH")
 
 
 class ShaftModel(Protocol):
@@ -63,6 +70,10 @@ class _Motion:
     """ticks/s, ≥ 0; 0 when the shaft is not driven."""
     wheel: int = 0
     """0 in joint mode; +1 / -1 (CCW / CW) in wheel mode."""
+    at_rest: bool = False
+    """The registers already show this segment at rest: nothing changes until a re-plan."""
+    registers: bytes = b""
+    """The motion registers this segment was planned from (see :func:`_motion_registers`)."""
 
     def position(self, now: float) -> float:
         travel = self.rate * max(0.0, now - self.t0)
@@ -94,6 +105,8 @@ class KinematicShaft:
 
     def __init__(self, servos: Iterable[EmulatedServo] = ()) -> None:
         self._motions: dict[int, tuple[EmulatedServo, _Motion]] = {}
+        self._active: dict[int, tuple[EmulatedServo, _Motion]] = {}
+        """The motions whose registers may still change (not yet published at rest)."""
         for servo in servos:
             self.attach(servo)
 
@@ -102,25 +115,37 @@ class KinematicShaft:
         servo.shaft = self
         motion = _Motion(float(servo.get("PRESENT_POSITION")), now)
         self._motions[id(servo)] = (servo, motion)
-        self._plan(servo, motion, now)
+        self._replan(servo, motion, now)
 
     def refresh(self, now: float) -> None:
-        for servo, motion in self._motions.values():
+        active = self._active
+        if not active:
+            return
+        for key, (servo, motion) in list(active.items()):
             self._publish(servo, motion, now)
+            if motion.at_rest:
+                del active[key]
 
     def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
         entry = self._motions.get(id(servo))
         if entry is None:
             return
-        written = range(address, address + length)
-        if any(_overlaps(written, r) for r in _MOTION_REGISTERS):
+        if ((1 << length) - 1) << address & _MOTION_MASK:
             motion = entry[1]
+            if motion.at_rest and motion.registers == _motion_registers(servo):
+                return  # same goal, speed, limits and torque: the shaft stays at rest
             motion.origin, motion.t0 = motion.position(now), now
-            self._plan(servo, motion, now)
+            self._replan(servo, motion, now)
             self._publish(servo, motion, now)
+
+    def _replan(self, servo: EmulatedServo, motion: _Motion, now: float) -> None:
+        self._plan(servo, motion, now)
+        self._active[id(servo)] = (servo, motion)
 
     @staticmethod
     def _plan(servo: EmulatedServo, motion: _Motion, now: float) -> None:
+        motion.at_rest = False
+        motion.registers = _motion_registers(servo)
         driven = servo.get("TORQUE_ENABLE") == 1 and servo.get("TORQUE_LIMIT") > 0
         speed = servo.get("MOVING_SPEED")
         cw, ccw = servo.get("CW_ANGLE_LIMIT"), servo.get("CCW_ANGLE_LIMIT")
@@ -135,23 +160,28 @@ class KinematicShaft:
 
     @staticmethod
     def _publish(servo: EmulatedServo, motion: _Motion, now: float) -> None:
-        servo.set("PRESENT_POSITION", min(1023, round(motion.position(now))))
-        moving = motion.moving(now)
-        servo.set("MOVING", int(moving))
-        if not moving:
-            servo.set("PRESENT_SPEED", 0)
-            servo.set("PRESENT_LOAD", 0)
+        if motion.at_rest:
             return
-        direction = DIRECTION_BIT if motion.clockwise() else 0
-        units = min(1023, round(motion.rate / rpm_to_ticks_per_s(RPM_PER_SPEED_UNIT)))
-        load = round(MOVING_LOAD_UNITS * motion.rate / MAX_TICKS_PER_S)
-        servo.set("PRESENT_SPEED", units | direction)
-        servo.set("PRESENT_LOAD", load | direction)
+        memory = servo.memory
+        position = min(1023, round(motion.position(now)))
+        moving = motion.moving(now)
+        if moving:
+            direction = DIRECTION_BIT if motion.clockwise() else 0
+            units = min(1023, round(motion.rate / _TICKS_PER_S_PER_UNIT)) | direction
+            load = round(MOVING_LOAD_UNITS * motion.rate / MAX_TICKS_PER_S) | direction
+        else:
+            units = load = 0
+            motion.at_rest = True
+        memory[_PRESENT:_PRESENT_END] = _STATUS.pack(position, units, load)
+        memory[_MOVING] = moving
+
+
+def _motion_registers(servo: EmulatedServo) -> bytes:
+    """Angle limits, Torque Enable, Goal Position, Moving Speed and Torque Limit, as bytes."""
+    memory = servo.memory
+    return bytes(memory[6:10] + memory[24:25] + memory[30:36])
 
 
 def _units_to_rate(units: int) -> float:
     return min(MAX_TICKS_PER_S, rpm_to_ticks_per_s(units * RPM_PER_SPEED_UNIT))
 
-
-def _overlaps(a: range, b: range) -> bool:
-    return a.start < b.stop and b.start < a.stop

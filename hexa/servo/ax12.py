@@ -114,6 +114,17 @@ class AX12Bank:
         self._block = np.zeros((n, 8), dtype=np.uint8)
         self._block[:, 6] = min(255, round(p.supply_voltage * 10))
         self._words = np.zeros((n, 3), dtype="<u2")
+        self._values, self._bits = np.zeros((3, n)), np.zeros((3, n))
+        self._negative = np.zeros((3, n), dtype=bool)
+        self._temperature, self._magnitude = z.copy(), z.copy()
+        self._travelling = np.zeros(n, dtype=bool)
+        self._turning = np.zeros(n, dtype=bool)
+        self._limits = [(0.0, FULL_SCALE)] * n
+        """(CW, CCW) angle limits per servo as Python floats, for the per-write path."""
+        self._motion_words: list[tuple[int, int] | None] = [None] * n
+        """(Goal Position, Moving Speed) last loaded per servo: a repeated write is a no-op."""
+        self._capped: set[int] = set()
+        """Servos whose Moving Speed caps the set point's travel."""
 
     # -- settings ---------------------------------------------------------------------------
 
@@ -131,6 +142,8 @@ class AX12Bank:
         self.punch[i] = min(_u16(view, _PUNCH) / FULL_SCALE, self.limit[i])
         self.enabled[i] = bool(view[_TORQUE_ENABLE]) and self.limit[i] > 0
         self.wheel[i] = self.cw_limit[i] == 0 and self.ccw_limit[i] == 0
+        self._limits[i] = (float(self.cw_limit[i]), float(self.ccw_limit[i]))
+        self._motion_words[i] = None
         span = self.limit[i] - self.punch[i]
         self._gain_cw[i] = span / self.slope_cw[i]
         self._gain_ccw[i] = span / self.slope_ccw[i]
@@ -144,17 +157,28 @@ class AX12Bank:
         self._load_motion(i, view)
 
     def _load_motion(self, i: int, view: memoryview) -> None:
-        goal, speed = _u16(view, _GOAL), _u16(view, _SPEED)
+        goal = view[_GOAL] | view[_GOAL + 1] << 8
+        speed = view[_SPEED] | view[_SPEED + 1] << 8
+        if self._motion_words[i] == (goal, speed):
+            if not self._profiled:
+                np.copyto(self.setpoint, self.goal)
+            return
+        self._motion_words[i] = (goal, speed)
         if self.wheel[i]:
             magnitude = (speed & (DIRECTION_BIT - 1)) / FULL_SCALE
             self.wheel_duty[i] = -magnitude if speed & DIRECTION_BIT else magnitude
-            self.speed_cap[i] = np.inf
+            cap = math.inf
         else:
-            self.goal[i] = min(max(goal, self.cw_limit[i]), self.ccw_limit[i])
-            self.speed_cap[i] = speed * SPEED_UNIT_TICKS if speed else np.inf
-        self._step_hi[i] = self.speed_cap[i] * self.dt
-        self._step_lo[i] = -self._step_hi[i]
-        self._profiled = bool(np.isfinite(self.speed_cap).any())
+            self.goal[i] = min(max(goal, self._limits[i][0]), self._limits[i][1])
+            cap = speed * SPEED_UNIT_TICKS if speed else math.inf
+        self.speed_cap[i] = cap
+        self._step_hi[i] = cap * self.dt
+        self._step_lo[i] = -cap * self.dt
+        if cap < math.inf:
+            self._capped.add(i)
+        else:
+            self._capped.discard(i)
+        self._profiled = bool(self._capped)
         if not self._profiled:
             np.copyto(self.setpoint, self.goal)
 
@@ -186,7 +210,8 @@ class AX12Bank:
             sp = self.setpoint
             np.copyto(sp, position, where=self._idle)
             np.subtract(self.goal, sp, out=e)
-            np.clip(e, self._step_lo, self._step_hi, out=e)
+            np.maximum(e, self._step_lo, out=e)
+            np.minimum(e, self._step_hi, out=e)
             sp += e
             np.subtract(sp, position, out=e)
         else:
@@ -221,8 +246,14 @@ class AX12Bank:
     def load_fraction(self, speed: F64) -> F64:
         """Present Load as a signed fraction: net motor torque over full-duty torque, from the
         duty and the shaft ``speed`` [ticks/s] (+ toward larger ticks)."""
-        load = self.duty - speed / self.no_load * self.enabled
-        return np.clip(load, -1.0, 1.0, out=load)
+        return self._load_into(speed, np.empty(self.n))
+
+    def _load_into(self, speed: F64, out: F64) -> F64:
+        np.divide(speed, self.no_load, out=out)
+        out *= self._driven
+        np.subtract(self.duty, out, out=out)
+        np.maximum(out, -1.0, out=out)
+        return np.minimum(out, 1.0, out=out)
 
     def heat(self, speed: F64, dt: float) -> None:
         """Advance the winding temperature by ``dt`` from the current drawn now."""
@@ -237,19 +268,39 @@ class AX12Bank:
     def status_block(self, position: F64, speed: F64) -> NDArray[np.uint8]:
         """Control-table bytes 36–43 of every servo, one row each: Present Position, Speed,
         Load, Voltage, Temperature — for the shaft models to copy into the servos' memory.
-        The array is reused by the next call."""
-        words, block = self._words, self._block
-        words[:, 0] = np.clip(np.rint(position), 0, FULL_SCALE)
-        words[:, 1] = encode_signed(speed, 1.0 / SPEED_UNIT_TICKS)
-        words[:, 2] = encode_signed(self.load_fraction(speed), FULL_SCALE)
-        block[:, :6] = words.view(np.uint8)
-        block[:, 7] = np.clip(np.rint(self.temperature), 0, 255)
+        The array is reused by the next call. Position is rounded and clamped to 0..1023;
+        speed and load are sign-magnitude words (:func:`encode_signed`), all in one pass."""
+        values, negative, bits = self._values, self._negative, self._bits
+        np.maximum(position, 0.0, out=values[0])
+        np.multiply(speed, 1.0 / SPEED_UNIT_TICKS, out=values[1])
+        self._load_into(speed, values[2])
+        values[2] *= FULL_SCALE
+        np.less(values, 0.0, out=negative)
+        np.abs(values, out=values)
+        np.rint(values, out=values)
+        np.minimum(values, FULL_SCALE, out=values)
+        np.multiply(negative, float(DIRECTION_BIT), out=bits)
+        values += bits
+        self._words[:] = values.T
+        block = self._block
+        block[:, :6] = self._words.view(np.uint8)
+        temperature = self._temperature
+        np.rint(self.temperature, out=temperature)
+        np.maximum(temperature, 0.0, out=temperature)
+        np.minimum(temperature, 255.0, out=temperature)
+        block[:, 7] = temperature
         return block
 
     def moving(self, speed: F64) -> NDArray[np.bool_]:
-        """The Moving register: the shaft turns, or the set point is still travelling."""
-        travelling = (self.setpoint != self.goal) & self.enabled
-        return np.asarray((np.abs(speed) > MOVING_THRESHOLD) | travelling, dtype=np.bool_)
+        """The Moving register: the shaft turns, or the set point is still travelling.
+        The array is reused by the next call."""
+        travelling, turning, magnitude = self._travelling, self._turning, self._magnitude
+        np.not_equal(self.setpoint, self.goal, out=travelling)
+        travelling &= self.enabled
+        np.abs(speed, out=magnitude)
+        np.greater(magnitude, MOVING_THRESHOLD, out=turning)
+        turning |= travelling
+        return turning
 
 
 def encode_signed(value: F64, scale: float) -> NDArray[np.int64]:

@@ -35,22 +35,24 @@ class StatusPublisher:
         self.servos = list(servos)
         self.bank = bank
         self._hot = np.zeros(len(self.servos), dtype=bool)
+        self._hot_now = np.zeros(len(self.servos), dtype=bool)
 
     def publish(self, position: F64, speed: F64) -> None:
         """Write Present Position/Speed/Load/Voltage/Temperature and Moving of every servo."""
-        block = self.bank.status_block(position, speed)
+        rows = self.bank.status_block(position, speed).tobytes()
         moving = self.bank.moving(speed).tolist()
+        width = STATUS_END - STATUS_START
         for i, servo in enumerate(self.servos):
             memory = servo.memory
-            memory[STATUS_START:STATUS_END] = block[i].data
+            memory[STATUS_START:STATUS_END] = rows[i * width : (i + 1) * width]
             memory[MOVING_ADDRESS] = moving[i]
-        hot = self.bank.temperature > self.bank.temp_limit
-        if (hot != self._hot).any():
+        hot = np.greater(self.bank.temperature, self.bank.temp_limit, out=self._hot_now)
+        if hot.tobytes() != self._hot.tobytes():
             for i in np.flatnonzero(hot != self._hot).tolist():
                 servo = self.servos[i]
                 servo.set_alarm(ErrorFlag.OVERHEATING if hot[i] else 0)
                 self.bank.load(i, servo.memory)
-            self._hot = hot
+            self._hot = hot.copy()
 
 
 class DynamicShaft:

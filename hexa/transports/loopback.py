@@ -10,20 +10,31 @@ they have all crossed the line. Replies share the half-duplex line: they never o
 from __future__ import annotations
 
 import asyncio
+import math
+from collections import deque
 from collections.abc import Callable
-from functools import partial
 from typing import Any
 
 from hexa.emulator.chain import ServoChain, parse_ids
 from hexa.errors import ConfigError, TransportError
 from hexa.transports.base import Transport
 
+_SAME_INSTANT_S = 1e-9
+"""Replies due within this of a delivery are delivered with it (timer rounding)."""
 DEFAULT_IDS = "1-18"
 """The servos of ``loopback`` without an id list: one hexapod."""
 
 
 class LoopbackTransport(Transport):
-    """A :class:`~hexa.transports.base.Transport` whose far end is ``chain``."""
+    """A :class:`~hexa.transports.base.Transport` whose far end is ``chain``.
+
+    A request reaches the chain as it is written, handled as of the instant its last byte
+    lands (``now`` = end of its wire time; a shaft model refreshes itself to that instant),
+    so its replies and their arrival times are known at once; they wait in a queue and land
+    in the read buffer at their arrival. A read waits for the first arrival with one timer,
+    or, on a :class:`~hexa.sim.virtual_time.VirtualTimeLoop` with nothing else due before it,
+    moves the clock straight there (``jump_to``) without leaving the caller's task.
+    """
 
     def __init__(
         self, chain: ServoChain, *, wire_timing: bool = True, port: str = "loopback"
@@ -33,9 +44,11 @@ class LoopbackTransport(Transport):
         self.baudrate = chain.baudrate
         self.wire_timing = wire_timing
         self._loop: asyncio.AbstractEventLoop | None = None
+        self._jump: Callable[[float], bool] | None = None
         self._buffer = bytearray()
-        self._arrived = asyncio.Event()
-        self._timers: set[asyncio.TimerHandle | asyncio.Handle] = set()
+        self._pending: deque[tuple[float, bytes]] = deque()
+        """Replies on their way: (arrival time, bytes), in arrival order."""
+        self._waiter: asyncio.Future[None] | None = None
         self._line_free_at = 0.0
 
     @property
@@ -43,39 +56,50 @@ class LoopbackTransport(Transport):
         return self._loop is not None
 
     async def open(self) -> None:
-        self._loop = asyncio.get_running_loop()
-        self._line_free_at = self._loop.time()
+        self._loop = loop = asyncio.get_running_loop()
+        self._jump = getattr(loop, "jump_to", None) if self.wire_timing else None
+        self._line_free_at = loop.time()
 
     async def close(self) -> None:
-        for handle in self._timers:
-            handle.cancel()
-        self._timers.clear()
+        self._pending.clear()
         self._loop = None
         self._buffer.clear()
-        self._arrived.set()
+        self._wake()
 
     def write(self, data: bytes) -> None:
         loop = self._require_open()
         if not data:
             return
         request = bytes(data)
+        now = loop.time()
         if not self.wire_timing:
-            self._soon(loop, partial(self._request_done, request, loop.time()))
+            for reply in self.chain.receive(request, now=now):
+                self._pending.append((now, reply.data))
+            self._wake()
             return
-        start = max(loop.time(), self._line_free_at)
-        end = start + len(request) * self.chain.byte_time_s
-        self._line_free_at = end
-        self._at(loop, end, partial(self._request_done, request, end))
+        byte_time = self.chain.byte_time_s
+        end = max(now, self._line_free_at) + len(request) * byte_time
+        line_free = end
+        for reply in self.chain.receive(request, now=end):
+            line_free = max(end + reply.delay_s, line_free) + len(reply.data) * byte_time
+            self._pending.append((line_free, reply.data))
+        self._line_free_at = line_free
+        self._wake()  # a reader waiting for the deadline re-arms for this reply
 
     async def read(self, deadline: float) -> bytes:
         loop = self._require_open()
-        if not self._buffer and loop.time() < deadline:
-            self._arrived.clear()
-            try:
-                async with asyncio.timeout_at(deadline):
-                    await self._arrived.wait()
-            except TimeoutError:
-                pass
+        pending = self._pending
+        while True:
+            now = loop.time()
+            if pending:
+                self._land(now)
+            if self._buffer or now >= deadline:
+                break
+            first = pending[0][0] if pending else math.inf
+            if first <= deadline and self._jump is not None and self._jump(first):
+                self._land(first)
+                break
+            await self._wait(loop, min(first, deadline))
             self._require_open()
         data = bytes(self._buffer)
         self._buffer.clear()
@@ -86,52 +110,39 @@ class LoopbackTransport(Transport):
         return self
 
     def reset_input(self) -> None:
+        if self._pending and self._loop is not None:
+            self._land(self._loop.time())
         self._buffer.clear()
 
-    def _request_done(self, request: bytes, end: float) -> None:
-        loop = self._loop
-        if loop is None:
-            return
-        replies = self.chain.receive(request, now=end)
-        for reply in replies:
-            if not self.wire_timing:
-                self._soon(loop, partial(self._deliver, reply.data))
-                continue
-            start = max(end + reply.delay_s, self._line_free_at)
-            arrival = start + len(reply.data) * self.chain.byte_time_s
-            self._line_free_at = arrival
-            self._at(loop, arrival, partial(self._deliver, reply.data))
+    def _land(self, now: float) -> None:
+        """Move the replies that have arrived by ``now`` into the read buffer."""
+        pending, due = self._pending, now + _SAME_INSTANT_S
+        while pending and pending[0][0] <= due:
+            self._buffer += pending.popleft()[1]
 
-    def _deliver(self, data: bytes) -> None:
-        if self._loop is None:
-            return
-        self._buffer += data
-        self._arrived.set()
+    async def _wait(self, loop: asyncio.AbstractEventLoop, until: float) -> None:
+        waiter = self._waiter = loop.create_future()
+        timer = loop.call_at(until, _expire, waiter)
+        try:
+            await waiter
+        finally:
+            self._waiter = None
+            timer.cancel()
 
-    def _at(self, loop: asyncio.AbstractEventLoop, when: float, fn: Callable[[], None]) -> None:
-        handle: asyncio.TimerHandle | None = None
-
-        def run() -> None:
-            self._timers.discard(handle)
-            fn()
-
-        handle = loop.call_at(when, run)
-        self._timers.add(handle)
-
-    def _soon(self, loop: asyncio.AbstractEventLoop, fn: Callable[[], None]) -> None:
-        handle: asyncio.Handle | None = None
-
-        def run() -> None:
-            self._timers.discard(handle)
-            fn()
-
-        handle = loop.call_soon(run)
-        self._timers.add(handle)
+    def _wake(self) -> None:
+        waiter = self._waiter
+        if waiter is not None and not waiter.done():
+            waiter.set_result(None)
 
     def _require_open(self) -> asyncio.AbstractEventLoop:
         if self._loop is None:
             raise TransportError("not open", port=self.port)
         return self._loop
+
+
+def _expire(waiter: asyncio.Future[None]) -> None:
+    if not waiter.done():
+        waiter.set_result(None)
 
 
 def LoopbackTransportFactory(
