@@ -28,7 +28,14 @@ def pentapod_gait(**kwargs: Any) -> Gait:
     return PentapodGait(**kwargs)
 
 
+def adaptive_gait(**kwargs: Any) -> Gait:
+    """Swing down until a foot strike, then level (the paper's method); order: tripod."""
+    from hexa_plugins.gaits.adaptive import AdaptiveGait
+
+    return AdaptiveGait(**kwargs)
+
+
 @hookimpl
 def hexa_add_gaits() -> Mapping[str, Factory]:
     # factories are not named like their submodules: importing a submodule rebinds that name
-    return {"tripod": tripod_gait, "pentapod": pentapod_gait}
+    return {"tripod": tripod_gait, "pentapod": pentapod_gait, "adaptive": adaptive_gait}

@@ -1,0 +1,361 @@
+"""The adaptive gait (the paper's method, Section 3): swing down until the foot strikes, then level.
+
+Each swing is split into **up**, **forward** and **down** (the framework's phases,
+:mod:`hexa.gaits.base`). The swing-down aims below the expected ground — at the lowest point the
+leg can safely reach under its foothold — and is cut into t_des / t_con steps (eq. 1). Each step
+is one SYNC WRITE of the swinging legs' set points and one READ of each swinging leg's read
+joints (``reads``, default the femur); the run's contact detector judges every reading, and a
+leg whose detector fires stops there: its set points are held at the struck position, pressed
+``press_ticks`` further down on each read joint so the foot takes some load before the trunk
+moves over it. A leg that reaches the bottom of its reach without striking (a hole) stops there
+(:class:`~hexa.events.NoGround`), so no leg waits forever. Once every leg of the group has
+ended its swing, the leveler moves the trunk into the equilibrium pose over the footholds
+*measured* from the read joints (forward kinematics), which carries the robot forward.
+
+Parameters (``gait.params``):
+
+- ``order``: ``tripod`` (default), ``pentapod``, the name of any installed gait plugin (its leg
+  order is used), or a list of lists of leg names;
+- ``reads``: joints read at every swing-down step (default ``[femur]``);
+- ``press_ticks``: how far past the struck position the read joints are held (default 4);
+- ``search_depth_m``: the swing-down takes t_des down to this far below the expected ground
+  (default 0.02), and goes on at the same rate down to ``reach_depth_m`` (default 0.08) or the
+  lowest point the leg reaches, whichever is higher;
+- ``stall_cycles`` / ``stall_fraction``: a :class:`~hexa.events.Fault` ``stall`` and a safe
+  stop when the trunk advanced less than ``stall_fraction`` of the nominal stride over
+  ``stall_cycles`` gait cycles (defaults 4 and 0.25);
+- ``settle_s`` / ``settle_ticks``: before a swing-down, wait up to ``settle_s`` (default 0.15)
+  until the read joints are within ``settle_ticks`` (default 6) of their set points, so the
+  swing-down starts from rest (a servo still travelling to the top would read as a strike);
+- ``monitor_reads``: stance servos read per tick while no leg swings down, for the overload
+  watch (default 3; 0 turns the watch off);
+- ``detector``: options of the contact detector (:mod:`hexa_plugins.detectors`).
+
+Before walking, :meth:`AdaptiveGait.check_feasible` checks that a step fits in t_con on the
+configured bus (:mod:`hexa.gaits.feasibility`).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
+from typing import TYPE_CHECKING, Any
+
+from hexa.config.robot import RobotDescription
+from hexa.errors import ConfigError, KinematicsError, PluginError
+from hexa.events import FootStrike, GaitCycle, NoGround, PhaseChange
+from hexa.gaits import Gait, LegOrder, SwingDown, SwingDownStep, SwingOutcome
+from hexa.gaits.contracts import SwingEnd
+from hexa.gaits.feasibility import check_t_con
+from hexa.gaits.motion import move_feet
+from hexa.kinematics import Vec3
+from hexa_plugins.gaits.adaptive_odometry import Transform, sag_correction
+from hexa_plugins.gaits.adaptive_safety import OverloadWatch, StallWatch
+from hexa_plugins.gaits.tripod import tripods
+
+if TYPE_CHECKING:
+    from hexa.gaits import GaitContext
+
+JOINTS = ("coxa", "femur", "tibia")
+DEPTH_STEP_M = 0.005
+
+
+class AdaptiveGait(Gait):
+    """Swing-down until a foot strike, leveling over the measured footholds (module docstring)."""
+
+    name = "adaptive"
+    default_detector = "position-error"
+    default_leveler = "support-plane"
+    accepted_params = frozenset({
+        "order", "reads", "press_ticks", "search_depth_m", "reach_depth_m", "stall_cycles",
+        "stall_fraction", "monitor_reads", "detector", "settle_s", "settle_ticks",
+    })
+
+    def __init__(self, *, robot: RobotDescription, gait: Any, params: Any = None) -> None:
+        super().__init__(robot=robot, gait=gait, params=params)
+        p = self.params
+        self.reads: tuple[str, ...] | None = (
+            _joints(p["reads"]) if p.get("reads") is not None else None
+        )
+        self.press_ticks = _number(p, "press_ticks", 4.0, low=0.0, high=50.0)
+        self.search_depth_m = _number(p, "search_depth_m", 0.02, low=0.0, high=0.2)
+        self.reach_depth_m = max(
+            self.search_depth_m, _number(p, "reach_depth_m", 0.08, low=0.0, high=0.3)
+        )
+        self.stall = StallWatch(
+            int(_number(p, "stall_cycles", 4, low=1, high=1000)),
+            _number(p, "stall_fraction", 0.25, low=0.0, high=1.0),
+        )
+        self.settle_s = _number(p, "settle_s", 0.15, low=0.0, high=5.0)
+        self.settle_ticks = _number(p, "settle_ticks", 6.0, low=0.0, high=100.0)
+        self.monitor_reads = int(_number(p, "monitor_reads", 3, low=0, high=18))
+        self._last: dict[str, SwingDownStep] = {}
+        self._down: set[str] = set()
+        self._sag: dict[str, Transform | None] = {}
+
+    # -- the order ----------------------------------------------------------------------------
+
+    def leg_order(self, robot: RobotDescription) -> LegOrder:
+        return tripods(robot)
+
+    def _configured_order(self) -> LegOrder | None:
+        raw = self.params.get("order")
+        if not isinstance(raw, str):
+            return super()._configured_order()
+        if raw == "tripod":
+            return tripods(self.robot)
+        if raw == "pentapod":
+            return [(leg,) for group in tripods(self.robot) for leg in group]
+        if raw == self.name:
+            raise ConfigError(
+                "the adaptive gait cannot take its own order", field="gait.params.order"
+            )
+        return _plugin_order(raw, self.robot, self.gait)
+
+    # -- walking ------------------------------------------------------------------------------
+
+    def check_feasible(self, ctx: GaitContext) -> None:
+        """Raise ConfigError (``gait.t_con_ms``) when a swing-down step or a monitored body
+        shift does not fit in t_con on the configured bus."""
+        config = ctx.config
+        bus = config.bus
+        if bus.status_return_level == 0:
+            raise ConfigError(
+                "the adaptive gait reads positions; status return level 0 answers no READ",
+                field="bus.status_return_level",
+            )
+        baud = config.serial_baudrate if config.backend.kind == "serial" else bus.baudrate
+        widest = max(len(group) for group in self.order)
+        reads = len(self.reads) if self.reads is not None else 1
+        if ctx.detector is not None and self.reads is None:
+            leg = self.order[0][0]
+            reads = len(ctx.detector.reads(leg, ctx.joints.leg_ids(leg)))
+        delay = bus.return_delay_us * 1e-6
+        check_t_con(
+            ctx.t_con, n_written=3 * widest, n_reads=reads * widest, baudrate=baud,
+            return_delay_s=delay, what=f"a swing-down step of {widest} leg(s)",
+        )
+        if self.monitor_reads:
+            check_t_con(
+                ctx.t_con, n_written=len(ctx.joints.ids), n_reads=self.monitor_reads,
+                baudrate=baud, return_delay_s=delay,
+                what="a body shift with the overload watch (gait.params.monitor_reads)",
+            )
+
+    async def run(self, ctx: GaitContext, until: Callable[[], bool]) -> None:
+        """Walk group after group until ``until()``; raises SafeStop on a stall."""
+        self.check_feasible(ctx)
+        attach = getattr(ctx.detector, "attach", None)
+        if callable(attach):
+            attach(ctx)
+        self.check_reach(ctx)
+        self.stall.start(ctx, self)
+        watch = OverloadWatch(ctx, self.monitor_reads, lambda: bool(self._down))
+        task = asyncio.get_running_loop().create_task(
+            watch.run(), name="adaptive:overload-watch"
+        )
+        self.overload_watch = watch
+        try:
+            await self._walk(ctx, until)
+        finally:
+            task.cancel()
+            await asyncio.wait({task})
+
+    async def _walk(self, ctx: GaitContext, until: Callable[[], bool]) -> None:
+        while True:
+            for group in self.order:
+                if until():
+                    return
+                await self.step(ctx, group)
+            ctx.progress.cycles += 1
+            ctx.publish(GaitCycle(time=ctx.now(), cycle=ctx.progress.cycles))
+            self.stall.check(ctx, self)
+
+    # -- the swing ----------------------------------------------------------------------------
+
+    async def swing(
+        self, ctx: GaitContext, leg: str, stance_legs: Sequence[str] | None = None
+    ) -> SwingOutcome:
+        """Up, forward, down, as the framework's swing, with the top of the swing lowered
+        until it is within reach over both the old and the new foothold (on rough ground the
+        nominal lift can ask a folded leg for more than it has)."""
+        owner = f"swing:{leg}"
+        if stance_legs is None:
+            stance_legs = [name for name in ctx.odometry.legs if name != leg]
+        foothold = self.foothold(ctx, leg, stance_legs)
+        start = ctx.odometry.foot(leg)
+        lift = self.swing_top(ctx, leg, start, foothold)
+        gait = self.gait
+        with ctx.joints.owned(owner, ctx.joints.leg_ids(leg)):
+            ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_up"))
+            await move_feet(ctx, owner, {leg: (start[0], start[1], lift)}, gait.swing_up_s)
+            ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_forward"))
+            since = ctx.now()
+            top = (foothold[0], foothold[1], lift)
+            await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s)
+            self._down.add(leg)
+            try:
+                await self.settle(ctx, leg)
+                self._sag[leg] = sag_correction(ctx, stance_legs, since)
+                ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_down"))
+                outcome = await self.swing_down(ctx, leg, owner, top, foothold)
+            finally:
+                self._down.discard(leg)
+        ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="stance"))
+        return outcome
+
+    async def settle(self, ctx: GaitContext, leg: str) -> int:
+        """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
+        set point (at most ``settle_s``): a swing-down must start from rest at its θ_init, or
+        the servo's remaining travel reads as a strike. Returns the ticks waited."""
+        ids = ctx.joints.leg_ids(leg)
+        joints = self.reads or ("femur",)
+        read = [ids[JOINTS.index(j)] for j in joints]
+        for n in range(max(0, ctx.steps(self.settle_s)) if self.settle_s > 0 else 0):
+            tick = await ctx.tick(read=read)
+            far = [
+                sid for sid in read
+                if sid in tick.positions
+                and abs(tick.positions[sid] - (ctx.joints.set_point(sid) or 0)) > self.settle_ticks
+            ]
+            if not far:
+                return n + 1
+        return 0
+
+    def swing_top(self, ctx: GaitContext, leg: str, start: Vec3, foothold: Vec3) -> float:
+        """Height of the swing's top: ``swing_height_m`` above the higher of the two
+        footholds, lowered in 5 mm steps until reachable over both."""
+        base = max(start[2], foothold[2])
+        lift = self.gait.swing_height_m
+        while True:
+            z = base + lift
+            try:
+                self._ticks(ctx, leg, (start[0], start[1], z))
+                self._ticks(ctx, leg, (foothold[0], foothold[1], z))
+            except KinematicsError:
+                if lift <= DEPTH_STEP_M:
+                    raise
+                lift -= DEPTH_STEP_M
+                continue
+            return z
+
+    # -- the swing-down -----------------------------------------------------------------------
+
+    def swing_down_target(
+        self, ctx: GaitContext, leg: str, foothold: Vec3
+    ) -> tuple[Vec3, SwingEnd]:
+        """The lowest safe point under ``foothold``, at most ``reach_depth_m`` below it."""
+        return self.lowest_reach(ctx, leg, foothold), "bottom"
+
+    def swing_down_steps(self, ctx: GaitContext, top: Vec3, foothold: Vec3, target: Vec3) -> int:
+        """t_des / t_con steps down to ``search_depth_m`` below the expected ground, and on at
+        the same rate to ``target`` (eq. 1's Δθ holds whatever the depth searched)."""
+        n = ctx.steps(self.gait.t_des_s)
+        nominal = top[2] - (foothold[2] - self.search_depth_m)
+        span = top[2] - target[2]
+        if nominal <= 0 or span <= nominal:
+            return n
+        return max(n, round(n * span / nominal))
+
+    def lowest_reach(self, ctx: GaitContext, leg: str, foothold: Vec3) -> Vec3:
+        """The deepest point within ``reach_depth_m`` under ``foothold`` that the leg reaches
+        inside its joint limits, or ``foothold`` itself; raises KinematicsError (naming the
+        leg) when not even that is reachable."""
+        self._ticks(ctx, leg, foothold)
+        depth = self.reach_depth_m
+        while depth > 0:
+            p = (foothold[0], foothold[1], foothold[2] - depth)
+            try:
+                self._ticks(ctx, leg, p)
+            except KinematicsError:
+                depth -= DEPTH_STEP_M
+                continue
+            return p
+        return foothold
+
+    def swing_down_reads(self, ctx: GaitContext, swing: SwingDown) -> Sequence[int]:
+        if self.reads is not None:
+            return [swing.servo_ids[JOINTS.index(j)] for j in self.reads]
+        return super().swing_down_reads(ctx, swing)
+
+    def on_swing_down_step(self, ctx: GaitContext, step: SwingDownStep) -> FootStrike | None:
+        self._last[step.leg] = step
+        return super().on_swing_down_step(ctx, step)
+
+    async def swing_down(
+        self, ctx: GaitContext, leg: str, owner: str, top: Vec3, foothold: Vec3
+    ) -> SwingOutcome:
+        """The framework's swing-down, then: hold a struck leg pressed onto its foothold (placed
+        in the odometry with the stance sag corrected, :mod:`.adaptive_odometry`), or report a
+        leg that found no ground (:class:`NoGround`) and leave it at the bottom."""
+        outcome = await super().swing_down(ctx, leg, owner, top, foothold)
+        step = self._last.pop(leg, None)
+        sag = self._sag.pop(leg, None)
+        if outcome.end == "strike" and step is not None:
+            hold = self.hold_set_points(step)
+            ctx.joints.command_leg(owner, leg, hold)
+            foot = outcome.foot
+            if sag is not None:
+                struck = ctx.kinematics.leg(leg).foot_from_ticks(self._struck_ticks(step))
+                foot = ctx.odometry.body.to_world(sag(struck))
+                ctx.odometry.set_foot(leg, foot)
+            return replace(outcome, set_points=hold, foot=foot)
+        if outcome.end == "bottom":
+            ctx.progress.no_ground += 1
+            ctx.publish(NoGround(time=ctx.now(), leg=leg))
+        return outcome
+
+    def hold_set_points(self, step: SwingDownStep) -> tuple[int, int, int]:
+        """Set points holding a struck leg: each read joint at its read position plus
+        ``press_ticks`` in the swing-down's direction, the others at their set points."""
+        out = []
+        for index, sid in enumerate(step.swing.servo_ids):
+            read = step.positions.get(sid)
+            if read is None:
+                out.append(step.set_points[index])
+                continue
+            delta = step.swing.fin[index] - step.swing.init[index]
+            push = math.copysign(self.press_ticks, delta) if delta else 0.0
+            out.append(round(read + push))
+        c, f, t = out
+        return (c, f, t)
+
+
+def _joints(raw: Any) -> tuple[str, ...]:
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list | tuple) or not raw or any(j not in JOINTS for j in raw):
+        raise ConfigError(
+            f"must be a list of joints among {', '.join(JOINTS)}", field="gait.params.reads"
+        )
+    return tuple(dict.fromkeys(str(j) for j in raw))
+
+
+def _number(
+    params: Mapping[str, Any], key: str, default: float, *, low: float, high: float
+) -> float:
+    value = params.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value <= high:
+        raise ConfigError(f"must be a number in {low:g}..{high:g}", field=f"gait.params.{key}")
+    return float(value)
+
+
+def _plugin_order(name: str, robot: RobotDescription, gait: Any) -> LegOrder:
+    """The leg order of the installed gait plugin ``name``."""
+    from hexa.plugins import PluginManager
+
+    try:
+        other = PluginManager().create(
+            "gait", name, robot=robot, gait=gait.model_copy(update={"name": name, "params": {}}),
+            params={},
+        )
+    except PluginError as exc:
+        raise ConfigError(
+            f"{exc} (or tripod, pentapod, a list of lists of legs)", field="gait.params.order"
+        ) from None
+    order = getattr(other, "order", None)
+    if not isinstance(order, list):
+        raise ConfigError(f"gait {name!r} defines no leg order", field="gait.params.order")
+    return [tuple(group) for group in order]

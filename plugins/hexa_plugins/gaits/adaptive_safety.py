@@ -1,0 +1,129 @@
+"""Safety watches of the adaptive gait: stalled progress and overload during stance.
+
+- :class:`StallWatch`: after every gait cycle, the trunk's advance along the walking direction
+  over the last ``cycles`` cycles (odometry) is compared with the nominal stride; too little is
+  a :class:`~hexa.events.Fault` ``stall`` and a :class:`~hexa.errors.SafeStop` — the robot
+  stops standing, leveled, instead of treading in place.
+- :class:`OverloadWatch`: while no leg swings down (the swing-down owns the line's read budget),
+  each tick also reads ``reads`` stance servos in turn. A status packet with the Overload bit
+  (the AX-12A then zeroes its Torque Limit, so the joint goes limp) is a Fault ``overload``
+  naming servo and leg; the watch restores the servo's Torque Limit inside a tick (the datasheet's
+  recovery: write a nonzero Torque Limit) so the leg carries its share again instead of letting
+  the trunk sag onto it, and reports each servo once until its bit clears.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from hexa.errors import SafeStop
+from hexa.events import Fault
+from hexa.protocol.errors import ErrorFlag
+
+if TYPE_CHECKING:
+    from hexa.gaits import Gait, GaitContext
+
+MAX_TORQUE = 1023
+
+
+class StallWatch:
+    """Fault and SafeStop when the trunk advanced less than ``fraction`` of the nominal
+    ``cycles × stride`` over the last ``cycles`` gait cycles."""
+
+    def __init__(self, cycles: int, fraction: float) -> None:
+        self.cycles = cycles
+        self.fraction = fraction
+        self.history: list[float] = []
+
+    def _along(self, ctx: GaitContext, gait: Gait) -> float:
+        body = ctx.odometry.body
+        heading = self._heading
+        return body.x * math.cos(heading) + body.y * math.sin(heading)
+
+    def start(self, ctx: GaitContext, gait: Gait) -> None:
+        self._heading = ctx.odometry.body.yaw + math.radians(gait.gait.direction_deg)
+        self.history = [self._along(ctx, gait)]
+
+    def check(self, ctx: GaitContext, gait: Gait) -> None:
+        """Record the cycle just completed; raise SafeStop on a stall."""
+        self.history.append(self._along(ctx, gait))
+        turning = gait.gait.turn_deg_per_cycle != 0
+        expected = self.cycles * gait.gait.stride_m
+        if turning or expected <= 0 or len(self.history) <= self.cycles:
+            return
+        advance = self.history[-1] - self.history[-1 - self.cycles]
+        if advance >= self.fraction * expected:
+            return
+        message = (
+            f"stalled: the trunk advanced {advance * 100:.1f} cm over {self.cycles} gait cycles "
+            f"(nominal {expected * 100:.1f} cm)"
+        )
+        ctx.publish(
+            Fault(time=ctx.now(), kind="stall", servo_id=None, leg=None, message=message,
+                  persistent=True)
+        )
+        raise SafeStop(message)
+
+
+class OverloadWatch:
+    """Reads stance servos round-robin while ``busy()`` is false; handles Overload bits."""
+
+    def __init__(self, ctx: GaitContext, reads: int, busy: Callable[[], bool]) -> None:
+        self.ctx = ctx
+        self.reads = reads
+        self.busy = busy
+        self.reported: set[int] = set()
+        self.overloads = 0
+        self._next = 0
+
+    def _stance_ids(self) -> list[int]:
+        joints = self.ctx.joints
+        return [
+            sid for sid in joints.ids
+            if not (joints.owner_of(sid) or "").startswith("swing:")
+        ]
+
+    def _pick(self) -> list[int]:
+        ids = self._stance_ids()
+        if not ids or self.reads <= 0:
+            return []
+        n = min(self.reads, len(ids))
+        start = self._next % len(ids)
+        self._next = start + n
+        return [ids[(start + i) % len(ids)] for i in range(n)]
+
+    async def run(self) -> None:
+        """Watch until cancelled."""
+        ctx = self.ctx
+        bus: Any = ctx.loop.bus
+        last_error = getattr(bus, "last_error", None)
+        if self.reads <= 0 or not callable(last_error):
+            return
+        while True:
+            ids = [] if self.busy() else self._pick()
+            await ctx.tick(read=ids)
+            for sid in ids:
+                bits = int(last_error(sid))
+                if bits & ErrorFlag.OVERLOAD:
+                    if sid not in self.reported:
+                        await self._overloaded(sid)
+                else:
+                    self.reported.discard(sid)
+
+    async def _overloaded(self, sid: int) -> None:
+        ctx = self.ctx
+        row = ctx.joints.row(sid)
+        self.reported.add(sid)
+        self.overloads += 1
+        ctx.publish(
+            Fault(
+                time=ctx.now(), kind="overload", servo_id=sid, leg=row.leg,
+                message=f"servo {sid} ({row.leg}.{row.joint}) reports overload in stance; "
+                "torque limit restored",
+            )
+        )
+        on_bus = getattr(ctx.loop, "on_bus", None)
+        if callable(on_bus):
+            await on_bus(lambda bus: bus.write(sid, "TORQUE_LIMIT", MAX_TORQUE))
