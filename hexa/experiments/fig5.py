@@ -17,6 +17,7 @@ NAME = "fig5"
 DEFAULTS: dict[str, Any] = {
     "cells": [[4, 0.5], [48, 0.5], [4, 1.0], [48, 1.0]],
     "gait_cycles": 20,
+    "calibrate": {"swings": 3},
     "hexa": {
         "gait.name": "adaptive",
         "gait.params": {"order": "tripod"},
@@ -32,7 +33,7 @@ def plan(config: dict[str, Any], seed: int) -> list[RunSpec]:
         RunSpec(
             "hexa.experiments.walk:walk_run",
             {"hexa": {**config["hexa"], "gait.t_con_ms": t_con, "gait.t_des_s": t_des},
-             "limits": {"gait_cycles": config["gait_cycles"]}},
+             "limits": {"gait_cycles": config["gait_cycles"]}, "calibrate": config["calibrate"]},
             seed, f"t_con={t_con}ms t_des={t_des}s",
         )
         for t_con, t_des in config["cells"]

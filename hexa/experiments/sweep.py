@@ -24,6 +24,7 @@ DEFAULTS: dict[str, Any] = {
     "detectors": ["position-error", "predictive"],
     "duration_s": 30.0,
     "window_s": 5.0,
+    "calibrate": {"swings": 3},
     "hexa": {
         "gait.name": "adaptive",
         "gait.params": {"order": "tripod"},
@@ -45,7 +46,8 @@ def plan(config: dict[str, Any], seed: int) -> list[RunSpec]:
             "hexa.experiments.walk:walk_run",
             {"hexa": {**config["hexa"], "gait.t_con_ms": t_con, "gait.t_des_s": t_des,
                       "plugins.contact_detector": detector},
-             "limits": {"duration_s": config["duration_s"]}, "window_s": config["window_s"]},
+             "limits": {"duration_s": config["duration_s"]}, "window_s": config["window_s"],
+             "calibrate": config["calibrate"]},
             seed, f"{detector} t_con={t_con}ms t_des={t_des}s",
         )
         for detector, t_con, t_des in points(config)

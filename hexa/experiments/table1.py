@@ -22,8 +22,9 @@ DEFAULTS: dict[str, Any] = {
     # the paper's column order: (t_con ms, t_des s)
     "cells": [[4, 1.0], [48, 1.0], [4, 0.5], [48, 0.5]],
     "track_m": 2.1,
-    "max_time_s": 150.0,
+    "max_time_s": 120.0,
     "window_s": 5.0,
+    "calibrate": {"swings": 3},
     "hexa": {
         "gait.name": "adaptive",
         "gait.params": {"order": "tripod"},
@@ -47,7 +48,7 @@ def plan(config: dict[str, Any], seed: int) -> list[RunSpec]:
         RunSpec(
             "hexa.experiments.walk:walk_run",
             {"hexa": cell_overrides(config, t_con, t_des), "limits": limits,
-             "window_s": config["window_s"]},
+             "window_s": config["window_s"], "calibrate": config["calibrate"]},
             derive_seed(seed, i),
             f"t_con={t_con}ms t_des={t_des}s traversal {i}",
         )

@@ -13,10 +13,18 @@ tick and drains the 400 Hz IMU. Reported (all from simulated time, so equal on a
 - ``roll_deg``, ``pitch_deg``, ``acc_z`` — five-number summaries [min, q1, median, q3, max] of
   the IMU's roll, pitch and vertical specific force with their means removed, and their
   standard deviations (``*_std``).
+
+With ``calibrate`` (``{"swings": N}``) the contact thresholds are the paper's, for this setup:
+first :func:`hexa.calibration.calibrate` swings every leg freely on a twin standing on flat
+ground with the run's gait, detector, t_con and t_des (so ε does not depend on the terrain
+seed, and is computed once per setup and process), ε = median + 3 ticks per leg; the walk then
+runs with those ``calibration.epsilon_ticks`` (reported as ``epsilon_ticks``).
 """
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -105,12 +113,43 @@ def _motion_figures(sampler: _Sampler, heading: float, goal: float | None,
             "traverse_time_s": traverse, "velocity_m_s": mean, "window_velocities_m_s": windows}
 
 
-def walk_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
-    """One walk (see the module docstring). ``config``: ``hexa`` (dotted overrides),
-    ``limits`` (``duration_s``/``distance_m``/``gait_cycles``) and ``window_s``."""
+CALIBRATION_KEYS = ("gait.", "plugins.", "bus.", "robot")
+"""Overrides that shape a free swing (the terrain and seeds do not)."""
+
+
+@functools.lru_cache(maxsize=64)
+def _epsilon(key: str, swings: int) -> tuple[tuple[str, float], ...]:
+    from hexa.calibration import calibrate
     from hexa.runtime import run
 
-    cfg = hexa_config(dict(config.get("hexa", {})), seed)
+    overrides = {**json.loads(key), "backend.sim.terrain.name": "flat"}
+
+    async def main(robot: Robot) -> tuple[tuple[str, float], ...]:
+        result = await calibrate(robot, swings=swings)
+        return tuple(sorted(result.epsilon_ticks.items()))
+
+    eps: tuple[tuple[str, float], ...] = run(main, hexa_config(overrides, 0))
+    return eps
+
+
+def calibrated_epsilon(overrides: dict[str, Any], swings: int = 1) -> dict[str, float]:
+    """ε per leg for the setup ``overrides`` describe (see the module docstring)."""
+    shaping = {k: v for k, v in overrides.items() if k.startswith(CALIBRATION_KEYS)}
+    return dict(_epsilon(json.dumps(shaping, sort_keys=True), swings))
+
+
+def walk_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
+    """One walk (see the module docstring). ``config``: ``hexa`` (dotted overrides),
+    ``limits`` (``duration_s``/``distance_m``/``gait_cycles``), ``window_s`` and
+    ``calibrate`` (None, or ``{"swings": N}``)."""
+    from hexa.runtime import run
+
+    overrides = dict(config.get("hexa", {}))
+    epsilon: dict[str, float] | None = None
+    if config.get("calibrate"):
+        epsilon = calibrated_epsilon(overrides, int(config["calibrate"].get("swings", 1)))
+        overrides["calibration.epsilon_ticks"] = epsilon
+    cfg = hexa_config(overrides, seed)
     limits = dict(config.get("limits", {}))
     window_s = float(config.get("window_s", 5.0))
 
@@ -129,6 +168,7 @@ def walk_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
             remove()
         fell = robot.backend.fell()
         return {
+            "epsilon_ticks": epsilon,
             "reason": "fell" if fell and reason == "done" else reason,
             "fell": fell,
             "gait_cycles": robot.progress.cycles,
