@@ -10,12 +10,25 @@ backend:
 
 gait:
   name: adaptive             # the paper's method: swing-down until a foot strike, then level
-  t_con_ms: 4.0              # control period during the swing-down
-  t_des_s: 0.5               # swing-down duration: t_des / t_con = 125 steps
+  t_con_ms: 4.0              # control period: one SYNC WRITE + 3 femur READs fit in 2.3 ms
+  t_des_s: 0.5               # swing-down to 2 cm below the expected ground: 125 steps (eq. 1)
   stride_m: 0.04
-  swing_height_m: 0.05       # the blocks are up to a few cm high
+  body_height_m: 0.12        # above the robot's 0.09 stance: room to lift a foot 6.5 cm
+  swing_height_m: 0.065      # over the blocks (up to 6 cm); the reach limit at 0.12 m is 7 cm
+  swing_up_s: 0.3            # the femur travels ~250 ticks: an AX-12A needs ~0.3 s for it
   params:
     order: tripod
+    reads: [femur]           # joints read at every swing-down step (the paper: the femur)
+    press_ticks: 4           # a struck leg is held 4 ticks past its read position
+    search_depth_m: 0.02     # t_des covers down to 2 cm below the expected ground ...
+    reach_depth_m: 0.08      # ... then on at the same rate to 8 cm below (NoGround there)
+
+plugins:
+  contact_detector: predictive   # servo model + bus delay (hexa_plugins.detectors)
+  leveler: support-plane         # trunk parallel to the measured footholds' plane
+
+calibration:
+  file: sim-rough.calibration.yaml   # `hexa calibrate config/sim-rough.yaml` writes it
 
 run:
   distance_m: 2.1            # the end of the mockup ...

@@ -107,7 +107,7 @@ async def free_swing(
     kin = ctx.kinematics.leg(leg)
     body = ctx.odometry.body
     ids = ctx.joints.leg_ids(leg)
-    ignore = int(getattr(detector, "ignore_steps", 0))
+    ignored = getattr(detector, "ignored", None)
     errors: list[float] = []
     with ctx.joints.owned(owner, ids):
         await move_feet(ctx, owner, {leg: top}, cfg.swing_up_s + cfg.swing_forward_s)
@@ -131,8 +131,9 @@ async def free_swing(
             ctx.joints.command_leg(owner, leg, set_points)
             tick = await ctx.tick(read=reads)
             positions = {i: tick.positions[i] for i in ids if i in tick.positions}
-            found = detector.errors(SwingDownStep(swing, k, set_points, positions, tick.time))
-            if k > ignore and found:
+            step = SwingDownStep(swing, k, set_points, positions, tick.time)
+            found = detector.errors(step)
+            if found and not (callable(ignored) and ignored(step)):
                 errors.append(max(e[3] for e in found))
         ctx.odometry.set_foot_from_ticks(leg, last)
         await move_feet(ctx, owner, {leg: start}, cfg.swing_up_s)

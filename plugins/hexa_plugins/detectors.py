@@ -19,9 +19,10 @@ Factories take the keywords of the ``hexa_add_contact_detectors`` hook: ``robot`
 ``thresholds`` (the config's :class:`~hexa.config.CalibrationConfig`, or a mapping leg → ε
 ticks) and ``params`` (the gait's parameters: ``reads`` names the joints read, default
 ``[femur]``; the detector's own options sit under ``detector``): ``epsilon_ticks`` (ε when no
-threshold is given, default 8), ``ignore_steps`` (first steps of a swing-down never judged,
-default 1), and for ``predictive`` ``inertia`` [kg·m²], ``baudrate``, ``return_delay_us``,
-``dt_s`` (default: the run's bus, taken in :meth:`PredictiveDetector.attach`).
+threshold is given, default 8), ``ignore_s`` (the start of a swing-down never judged, default
+0.012 s, at least its first step), and for ``predictive`` ``inertia`` [kg·m²], ``baudrate``, ``return_delay_us``,
+``dt_s`` (default: the run's bus, taken in :meth:`PredictiveDetector.attach`) and ``track``
+(share of the model's remaining error absorbed per step, default 0.1).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ if TYPE_CHECKING:
 
 JOINTS = ("coxa", "femur", "tibia")
 DEFAULT_EPSILON = 8.0
+DEFAULT_IGNORE_S = 0.012
 FIELD = "gait.params.detector"
 
 
@@ -58,7 +60,7 @@ class PositionErrorDetector:
     """Strike when |expected − read| > ε on any read joint; expected = the set point."""
 
     name: ClassVar[str] = "position-error"
-    accepted: ClassVar[frozenset[str]] = frozenset({"epsilon_ticks", "ignore_steps"})
+    accepted: ClassVar[frozenset[str]] = frozenset({"epsilon_ticks", "ignore_s"})
 
     def __init__(
         self,
@@ -83,7 +85,7 @@ class PositionErrorDetector:
         self.thresholds = thresholds
         self.default_epsilon = _positive(own, "epsilon_ticks", DEFAULT_EPSILON)
         self.joints = parse_joints(params.get("reads", ["femur"]))
-        self.ignore_steps = int(_positive(own, "ignore_steps", 1, zero=True))
+        self.ignore_s = _positive(own, "ignore_s", DEFAULT_IGNORE_S, zero=True)
         self._params: Mapping[str, Any] = own
 
     def threshold(self, leg: str) -> float:
@@ -116,9 +118,14 @@ class PositionErrorDetector:
             out.append((sid, float(read), expected, abs(expected - read)))
         return out
 
+    def ignored(self, step: SwingDownStep) -> bool:
+        """The first step, and the steps within ``ignore_s`` of the swing-down's start, are
+        never judged: the servo is only starting to move (static friction, settling)."""
+        return step.k <= 1 or step.k * step.swing.t_con <= self.ignore_s + 1e-9
+
     def step(self, step: SwingDownStep) -> FootStrike | None:
         found = self.errors(step)
-        if step.k <= self.ignore_steps or not found:
+        if self.ignored(step) or not found:
             return None
         sid, read, expected, error = max(found, key=lambda e: e[3])
         eps = self.threshold(step.leg)
@@ -135,7 +142,7 @@ class PredictiveDetector(PositionErrorDetector):
 
     name: ClassVar[str] = "predictive"
     accepted: ClassVar[frozenset[str]] = PositionErrorDetector.accepted | {
-        "inertia", "baudrate", "return_delay_us", "dt_s",
+        "inertia", "baudrate", "return_delay_us", "dt_s", "track",
     }
 
     def __init__(self, **kwargs: Any) -> None:
@@ -148,6 +155,7 @@ class PredictiveDetector(PositionErrorDetector):
         self.baudrate = int(params.get("baudrate", 1_000_000))
         self.return_delay_s = float(params.get("return_delay_us", 500)) * 1e-6
         self.dt = float(params.get("dt_s", 0.0005))
+        self.track = float(params.get("track", 0.1))
         self._fixed_bus = "baudrate" in params or "return_delay_us" in params
         self._models: dict[str, _SwingModel] = {}
         self._groups: dict[float, set[str]] = {}
@@ -187,7 +195,20 @@ class PredictiveDetector(PositionErrorDetector):
             return super().expected(step, index)
         write, reads = self._delays(step)
         model.command(step.k, step.set_points, step.time + write)
-        return model.position(sid, step.time + reads.get(sid, write))
+        return model.position(sid, step.time + reads.get(sid, write)) + model.bias[sid]
+
+    def errors(self, step: SwingDownStep) -> list[tuple[int, float, float, float]]:
+        """As the basic detector's, against the model; then each joint's bias moves by
+        ``track`` of the remaining difference (a slow model mismatch — gravity, the leg's own
+        inertia — is absorbed over a few tens of steps; a foot strike, which opens the gap by
+        about Δθ every step, is not)."""
+        found = super().errors(step)
+        model = self._models.get(step.leg)
+        if model is not None and not self.ignored(step):
+            for sid, read, expected, _ in found:
+                if sid in model.bias:
+                    model.bias[sid] += self.track * (read - expected)
+        return found
 
 
 class _SwingModel:
@@ -212,6 +233,8 @@ class _SwingModel:
             self.servos, params, dt=dt, start=swing.start_time
         )
         self.commanded = 0
+        self.bias: dict[int, float] = dict.fromkeys(self.read_ids, 0.0)
+        """Tracked offset of each joint from the model [ticks]."""
 
     def command(self, k: int, set_points: tuple[int, int, int], at: float) -> None:
         """Step ``k``'s set points reach the servos at loop time ``at`` (once per step)."""

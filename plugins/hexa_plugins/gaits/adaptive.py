@@ -184,8 +184,8 @@ class AdaptiveGait(Gait):
         owner = f"swing:{leg}"
         if stance_legs is None:
             stance_legs = [name for name in ctx.odometry.legs if name != leg]
-        foothold = self.foothold(ctx, leg, stance_legs)
         start = ctx.odometry.foot(leg)
+        foothold = self.reachable_foothold(ctx, leg, start, stance_legs)
         lift = self.swing_top(ctx, leg, start, foothold)
         gait = self.gait
         with ctx.joints.owned(owner, ctx.joints.leg_ids(leg)):
@@ -223,6 +223,28 @@ class AdaptiveGait(Gait):
             if not far:
                 return n + 1
         return 0
+
+    def reachable_foothold(
+        self, ctx: GaitContext, leg: str, start: Vec3, stance_legs: Sequence[str]
+    ) -> Vec3:
+        """The planned foothold, or — when it is out of reach (rough ground, a trunk pose the
+        terrain forced) — the point half, a quarter of the way, or at the leg's own start, on
+        the support plane: a shorter step instead of a stop. KinematicsError if none is."""
+        planned = self.foothold(ctx, leg, stance_legs)
+        plane = ctx.odometry.support_plane(stance_legs)
+        for u in (1.0, 0.5, 0.25, 0.0):
+            x = start[0] + (planned[0] - start[0]) * u
+            y = start[1] + (planned[1] - start[1]) * u
+            p = (x, y, plane.z(x, y)) if u else start
+            try:
+                self._ticks(ctx, leg, p)
+                self.swing_top(ctx, leg, start, p)
+            except KinematicsError:
+                if u == 0.0:
+                    raise
+                continue
+            return p
+        return planned
 
     def swing_top(self, ctx: GaitContext, leg: str, start: Vec3, foothold: Vec3) -> float:
         """Height of the swing's top: ``swing_height_m`` above the higher of the two

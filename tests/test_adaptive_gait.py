@@ -1,0 +1,147 @@
+"""The adaptive gait on the twin: strikes on flat ground, free swings, orders, t_con budget."""
+
+from __future__ import annotations
+
+import asyncio
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from hexa.errors import ConfigError
+from hexa.events import FootStrike, NoGround, PhaseChange
+from hexa.gaits.feasibility import check_t_con, smallest_t_con_ms, step_budget
+from hexa.runtime.robot import Robot
+from hexa.runtime.runner import run
+
+ROUGH = Path(__file__).resolve().parent.parent / "config" / "sim-rough.yaml"
+FLAT = {"backend.sim.terrain": {"name": "flat"}}
+
+
+def _on_ground(robot: Robot, leg: str, tolerance_m: float = 0.001) -> bool:
+    """The twin's foot of ``leg`` touches the ground (or is within ``tolerance_m`` of it)."""
+    world = robot.backend.twin.world  # type: ignore[union-attr]
+    if world.foot_contacts()[leg]:
+        return True
+    x, y, z = world.data.geom_xpos[world.rm.foot_geoms[world.rm.legs.index(leg)]]
+    ground = world.terrain.height_at(float(x), float(y))
+    return float(z) - ground - robot.config.robot.links.foot_radius <= tolerance_m
+
+
+def _walk(overrides: dict[str, Any], cycles: int) -> dict[str, Any]:
+    """Stand up and walk ``cycles`` on the twin; the events and the truth at every strike."""
+
+    async def main(robot: Robot) -> dict[str, Any]:
+        await robot.stand_up()
+        world = robot.backend.twin.world  # type: ignore[union-attr]
+        sub = robot.events.subscribe(FootStrike, NoGround, PhaseChange, maxsize=100_000)
+        touching: list[bool] = []
+        phase: dict[str, str] = {}
+        in_down: list[bool] = []
+
+        async def watch() -> None:
+            async for event in sub:
+                if isinstance(event, PhaseChange):
+                    phase[event.leg] = event.phase
+                elif isinstance(event, FootStrike):
+                    touching.append(_on_ground(robot, event.leg))
+                    in_down.append(phase.get(event.leg) == "swing_down")
+
+        task = asyncio.get_running_loop().create_task(watch())
+        events = robot.events.subscribe(maxsize=100_000)
+        await robot.walk(gait_cycles=cycles)
+        await asyncio.sleep(0)
+        task.cancel()
+        return {
+            "eps": {leg: robot.config.calibration.epsilon(leg) for leg in robot.joints.legs},
+            "events": events.drain(), "touching": touching, "in_down": in_down,
+            "fell": world.fell, "progress": robot.progress,
+        }
+
+    return run(main, ROUGH, overrides=overrides)
+
+
+def test_flat_ground_every_swing_down_strikes_only_on_contact() -> None:
+    result = _walk(FLAT, cycles=2)
+    events = result["events"]
+    downs = [e for e in events if isinstance(e, PhaseChange) and e.phase == "swing_down"]
+    strikes = [e for e in events if isinstance(e, FootStrike)]
+    assert len(downs) == 12
+    assert len(strikes) >= 0.95 * len(downs)
+    assert all(result["in_down"])  # never during swing-up, swing-forward or stance
+    assert all(result["touching"])  # the twin's foot was on the ground at every strike (1 mm)
+    assert not any(isinstance(e, NoGround) for e in events)
+    assert not result["fell"]
+    for s in strikes:
+        assert s.error > s.threshold
+        assert s.threshold == pytest.approx(result["eps"][s.leg])
+
+
+def test_free_swings_in_the_air_never_strike_and_never_wait() -> None:
+    rig = {"backend.sim.terrain": {"name": "rig", "params": {"height": 0.4}}}
+    result = _walk(rig, cycles=1)
+    events = result["events"]
+    downs = [e for e in events if isinstance(e, PhaseChange) and e.phase == "swing_down"]
+    assert len(downs) == 6
+    assert not [e for e in events if isinstance(e, FootStrike)]
+    assert sorted(e.leg for e in events if isinstance(e, NoGround)) == sorted(
+        ["lf", "lm", "lr", "rf", "rm", "rr"]
+    )
+    assert result["progress"].cycles == 1 and result["progress"].no_ground == 6
+
+
+def test_a_step_too_long_for_t_con_is_refused_with_the_smallest_feasible() -> None:
+    async def main(robot: Robot) -> None:
+        await robot.stand_up()
+        await robot.walk(gait_cycles=1)
+
+    with pytest.raises(ConfigError) as info:
+        run(main, ROUGH, overrides={**FLAT, "gait.t_con_ms": 1.5})
+    assert info.value.field == "gait.t_con_ms"
+    assert "smallest feasible t_con is 2.5 ms" in str(info.value)
+
+
+def test_step_budget_is_sync_write_plus_sequential_reads() -> None:
+    budget = step_budget(9, 3, 1_000_000, 500e-6)
+    assert budget.write_s == pytest.approx(35 * 10e-6)  # 8 + 9 × 3 bytes
+    assert budget.read_s == pytest.approx(16 * 10e-6 + 500e-6)
+    assert budget.total_s == pytest.approx(0.35e-3 + 3 * 0.66e-3)
+    assert smallest_t_con_ms(budget) == 2.5
+    slow = step_budget(9, 3, 57_600, 500e-6)
+    with pytest.raises(ConfigError, match=r"smallest feasible t_con is 16 ms"):
+        check_t_con(0.004, n_written=9, n_reads=3, baudrate=57_600, return_delay_s=500e-6)
+    assert 15.5 < slow.total_s * 1e3 <= 16.0
+
+
+def _gait(params: dict[str, Any]) -> Any:
+    from hexa.config import load_config
+    from hexa.plugins import PluginManager
+
+    cfg = load_config(ROUGH)
+    return PluginManager().create(
+        "gait", "adaptive", robot=cfg.robot, gait=cfg.gait, params=params
+    )
+
+
+def test_leg_orders_tripod_pentapod_plugin_and_list() -> None:
+    assert _gait({"order": "tripod"}).order == [("lf", "rm", "lr"), ("rf", "lm", "rr")]
+    assert [len(g) for g in _gait({"order": "pentapod"}).order] == [1] * 6
+    assert _gait({}).order == _gait({"order": "tripod"}).order
+    custom = [["lf", "rr"], ["lm", "rm"], ["lr", "rf"]]
+    assert _gait({"order": custom}).order == [tuple(g) for g in custom]
+
+
+@pytest.mark.parametrize(
+    ("params", "field"),
+    [
+        ({"order": "no-such-gait"}, "gait.params.order"),
+        ({"order": [["lf"]]}, "gait.params.order"),
+        ({"reads": ["knee"]}, "gait.params.reads"),
+        ({"press_ticks": -1}, "gait.params.press_ticks"),
+        ({"unknown": 1}, "gait.params.unknown"),
+    ],
+)
+def test_bad_gait_parameters_name_their_field(params: dict[str, Any], field: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        _gait(params)
+    assert info.value.field == field

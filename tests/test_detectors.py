@@ -1,0 +1,149 @@
+"""Contact detectors against an emulated AX-12A (DynamicShaft) swinging down onto an obstacle.
+
+The "real" servo is the emulator's DynamicShaft (the AX-12A law with a load inertia) fed the
+swing-down staircase exactly as the gait writes it; the obstacle is an external torque that
+holds the shaft once it passes the contact tick (Fig. 4 of the paper: 700 → 300 ticks, obstacle
+at 500). Reads happen 1 ms after each write, as on the bus.
+"""
+
+from __future__ import annotations
+
+import pytest
+from hexa_plugins.detectors import PositionErrorDetector, PredictiveDetector
+
+from hexa.config.robot import RobotDescription
+from hexa.config.sim import ServoModelConfig
+from hexa.emulator.servo import EmulatedServo
+from hexa.errors import ConfigError
+from hexa.gaits import SwingDown, SwingDownStep
+from hexa.servo.shaft import DynamicShaft
+
+ROBOT = RobotDescription()
+LEG = ROBOT.legs[0]
+IDS = (LEG.coxa.id, LEG.femur.id, LEG.tibia.id)
+READ_DELAY_S = 0.001
+CONTACT_TICK = 500
+
+
+class _Leg:
+    """One emulated femur servo with an optional obstacle (a stiff spring past CONTACT_TICK)."""
+
+    def __init__(self, obstacle: bool) -> None:
+        self.servo = EmulatedServo(IDS[1], position=700)
+        self.servo.set("TORQUE_ENABLE", 1)
+        self.shaft = DynamicShaft([self.servo], ServoModelConfig(), dt=0.0005)
+        self.obstacle = obstacle
+
+    def advance(self, t: float) -> None:
+        while self.shaft.time < t - 1e-9:
+            self.shaft.refresh(min(t, self.shaft.time + 0.0005))
+            depth = CONTACT_TICK - self.shaft.position[0]
+            self.shaft.external_torque[0] = 0.5 * depth if self.obstacle and depth > 0 else 0.0
+
+    def write(self, goal: int, t: float) -> None:
+        self.advance(t)
+        self.servo.set("GOAL_POSITION", goal)
+        self.shaft.on_write(self.servo, 30, 2, t)
+
+
+def _swing_down(
+    detector: PositionErrorDetector, t_con: float, *, obstacle: bool = True
+) -> tuple[float | None, list[float]]:
+    """Swing the femur 700 → 300 in 1 s at ``t_con``; (strike time or None, errors)."""
+    leg = _Leg(obstacle)
+    swing = SwingDown(LEG.name, IDS, (512.0, 700.0, 512.0), (512.0, 300.0, 512.0),
+                      round(1.0 / t_con), t_con, 0.0)
+    detector.begin(swing)
+    errors: list[float] = []
+    for k in range(1, swing.n_steps + 1):
+        t = k * t_con
+        set_points = swing.set_point(k)
+        leg.write(set_points[1], t)
+        leg.advance(t + READ_DELAY_S)
+        read = round(float(leg.shaft.position[0]))
+        step = SwingDownStep(swing, k, set_points, {IDS[1]: read}, t)
+        errors.append(max(e[3] for e in detector.errors(step)))
+        strike = detector.step(step)
+        if strike is not None:
+            assert strike.leg == LEG.name and strike.servo_id == IDS[1]
+            assert strike.error > strike.threshold
+            return t, errors
+    return None, errors
+
+
+def _predictive(eps: float) -> PredictiveDetector:
+    return PredictiveDetector(
+        robot=ROBOT, thresholds={LEG.name: eps},
+        params={"detector": {"baudrate": 1_000_000, "return_delay_us": 500}},
+    )
+
+
+def test_position_error_fires_on_the_obstacle_not_before() -> None:
+    _, free = _swing_down(PositionErrorDetector(thresholds={LEG.name: 1e9}), 0.004, obstacle=False)
+    eps = sorted(free)[len(free) // 2] + 3
+    t, _ = _swing_down(PositionErrorDetector(thresholds={LEG.name: eps}), 0.004)
+    assert t is not None
+    assert 0.45 < t < 0.7  # contact at ≈ 0.5 s (200 of 400 ticks)
+    none, _ = _swing_down(PositionErrorDetector(thresholds={LEG.name: eps + 2}), 0.004,
+                          obstacle=False)
+    assert none is None
+
+
+def test_free_swing_error_grows_with_t_con_for_position_error_not_predictive() -> None:
+    _, basic_4 = _swing_down(PositionErrorDetector(thresholds={LEG.name: 1e9}), 0.004,
+                             obstacle=False)
+    _, basic_48 = _swing_down(PositionErrorDetector(thresholds={LEG.name: 1e9}), 0.048,
+                              obstacle=False)
+    _, model_48 = _swing_down(_predictive(1e9), 0.048, obstacle=False)
+    median = lambda xs: sorted(xs)[len(xs) // 2]  # noqa: E731
+    assert median(basic_48) > median(basic_4) + 5  # the larger step Δθ reads as error
+    assert median(model_48) < 3  # the model expects the lag and the step
+
+
+def _calibrated(make: type[PositionErrorDetector], t_con: float) -> PositionErrorDetector:
+    """A detector with ε = median free-swing error + 3 (the paper's rule) at ``t_con``."""
+    probe = _predictive(1e9) if make is PredictiveDetector else make(thresholds={LEG.name: 1e9})
+    _, free = _swing_down(probe, t_con, obstacle=False)
+    eps = sorted(free)[len(free) // 2] + 3
+    if make is PredictiveDetector:
+        return _predictive(eps)
+    return make(thresholds={LEG.name: eps})
+
+
+def test_predictive_detects_long_t_con_about_as_early_as_short() -> None:
+    t_short, _ = _swing_down(_calibrated(PositionErrorDetector, 0.004), 0.004)
+    t_basic, _ = _swing_down(_calibrated(PositionErrorDetector, 0.048), 0.048)
+    t_model, _ = _swing_down(_calibrated(PredictiveDetector, 0.048), 0.048)
+    assert t_short is not None and t_basic is not None and t_model is not None
+    assert t_model <= t_basic
+    assert t_model - t_short <= 0.1  # within about two 48 ms steps of the 4 ms detection
+
+
+def test_thresholds_from_calibration_config_and_defaults() -> None:
+    from hexa.config import CalibrationConfig
+
+    calibration = CalibrationConfig(epsilon_ticks={"lf": 12.5}, default_epsilon_ticks=9)
+    detector = PositionErrorDetector(robot=ROBOT, thresholds=calibration, params={})
+    assert detector.threshold("lf") == 12.5
+    assert detector.threshold("rr") == 9
+    assert PositionErrorDetector(params={"detector": {"epsilon_ticks": 6}}).threshold("lf") == 6
+
+
+def test_reads_follow_the_gait_params() -> None:
+    detector = PositionErrorDetector(params={"reads": ["femur", "tibia"], "order": "tripod"})
+    assert list(detector.reads("lf", IDS)) == [IDS[1], IDS[2]]
+    assert list(PositionErrorDetector().reads("lf", IDS)) == [IDS[1]]
+
+
+@pytest.mark.parametrize(
+    ("params", "field"),
+    [
+        ({"detector": {"epsilon": 3}}, "gait.params.detector.epsilon"),
+        ({"detector": {"epsilon_ticks": -1}}, "gait.params.detector.epsilon_ticks"),
+        ({"reads": ["knee"]}, "gait.params.reads"),
+    ],
+)
+def test_bad_parameters_name_their_field(params: dict[str, object], field: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        PositionErrorDetector(params=params)
+    assert info.value.field == field
