@@ -106,8 +106,6 @@ def test_a_reply_delayed_past_every_attempt_is_a_bus_timeout() -> None:
     assert run_virtual(main()).stats.timeouts == 3
 
 
-@pytest.mark.xfail(reason="LoopbackTransport holds a request back while a delayed reply is "
-                   "still in its delay (line model), pushing the late reply past the window")
 def test_a_late_reply_is_never_taken_for_another_register() -> None:
     # Every reply comes 5 ms late, past the 3 ms timeout. Protocol 1.0 has no sequence
     # numbers: a retry of the same READ may take the late reply (same answer), but a READ of

@@ -78,8 +78,15 @@ class LoopbackTransport(Transport):
             self._wake()
             return
         byte_time = self.chain.byte_time_s
-        end = max(now, self._line_free_at) + len(request) * byte_time
-        line_free = end
+        start = now
+        if self._line_free_at > now:
+            # The line is busy only while reply bytes cross it, not while a servo waits out
+            # its (possibly fault-delayed) return delay.
+            for arrival, reply_bytes in self._pending:
+                if arrival - len(reply_bytes) * byte_time <= now < arrival:
+                    start = arrival
+        end = start + len(request) * byte_time
+        line_free = max(end, self._line_free_at)
         for reply in self.chain.receive(request, now=end):
             line_free = max(end + reply.delay_s, line_free) + len(reply.data) * byte_time
             self._pending.append((line_free, reply.data))
