@@ -20,9 +20,10 @@ Factories take the keywords of the ``hexa_add_contact_detectors`` hook: ``robot`
 ticks) and ``params`` (the gait's parameters: ``reads`` names the joints read, default
 ``[femur]``; the detector's own options sit under ``detector``): ``epsilon_ticks`` (ε when no
 threshold is given, default 8), ``ignore_s`` (the start of a swing-down never judged, default
-0.012 s, at least its first step), and for ``predictive`` ``inertia`` [kg·m²], ``baudrate``, ``return_delay_us``,
-``dt_s`` (default: the run's bus, taken in :meth:`PredictiveDetector.attach`) and ``track``
-(share of the model's remaining error absorbed per step, default 0.1).
+0.012 s, at least its first step), and for ``predictive`` ``inertia`` [kg·m²], ``baudrate``,
+``return_delay_us``, ``dt_s`` (default: the run's bus, taken in
+:meth:`PredictiveDetector.attach`) and ``track`` (share of the model's remaining error absorbed
+per step, default 0.1).
 """
 
 from __future__ import annotations
