@@ -61,6 +61,8 @@ def test_table1_pairs_terrain_seeds_across_cells() -> None:
     assert by_cell[0] == by_cell[1] == by_cell[2] == by_cell[3]
     assert by_cell[0] == [derive_seed(7, i) for i in range(3)]
     assert {s.config["hexa"]["gait.name"] for s in specs} == {"adaptive"}
+    assert {s.config["hexa"]["plugins.contact_detector"] for s in specs} == {"position-error"}
+    assert all(s.config["calibrate"] == {"swings": 3} for s in specs)
     assert [specs[i * 3].config["hexa"]["gait.t_con_ms"] for i in range(4)] == [4, 48, 4, 48]
 
 
@@ -90,10 +92,22 @@ def test_fig5_and_sweep_plans_cover_their_cells() -> None:
 
 
 def test_fig5_writes_cells_and_box_plots(tmp_path: Path) -> None:
-    config = {**configure("fig5"), "cells": [[10, 0.5]], "gait_cycles": 1,
+    config = {**configure("fig5"), "cells": [[10, 0.5]], "gait_cycles": 1, "calibrate": None,
               "hexa": {"gait.name": "tripod", "backend.sim.terrain.name": "flat"}}
     _, doc = run_experiment("fig5", tmp_path, config=config)
     (cell,) = doc["cells"]
     assert (cell["t_con_ms"], cell["t_des_s"], cell["gait_cycles"]) == (10, 0.5, 1)
     assert all(len(cell[k]) == 5 for k in ("roll", "pitch", "acc_z"))
     assert (tmp_path / "fig5.png").is_file()
+
+
+def test_calibrated_epsilon_follows_the_setup() -> None:
+    from hexa.experiments.walk import calibrated_epsilon
+
+    base = {"gait.name": "adaptive", "gait.params": {"order": "tripod"},
+            "plugins.contact_detector": "position-error", "gait.t_des_s": 0.5}
+    fast = calibrated_epsilon({**base, "gait.t_con_ms": 4, "backend.sim.seed": 1})
+    slow = calibrated_epsilon({**base, "gait.t_con_ms": 48, "backend.sim.terrain.name": "mockup"})
+    assert set(fast) == set(slow) == {"lf", "lm", "lr", "rf", "rm", "rr"}
+    # longer interpolation steps lag further behind their set points: a larger ε (Fig. 4)
+    assert min(slow.values()) > max(fast.values()) >= 3.0

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from hexa.experiments.runner import Result, RunSpec
+from hexa.experiments.table1 import ROUGH
 
 NAME = "sweep"
 DEFAULTS: dict[str, Any] = {
@@ -25,12 +26,7 @@ DEFAULTS: dict[str, Any] = {
     "duration_s": 30.0,
     "window_s": 5.0,
     "calibrate": {"swings": 3},
-    "hexa": {
-        "gait.name": "adaptive",
-        "gait.params": {"order": "tripod"},
-        "backend.sim.terrain.name": "mockup",
-        "backend.sim.terrain.params": {"spawn_at": 0.0},
-    },
+    "hexa": dict(ROUGH),
 }
 
 

@@ -17,6 +17,19 @@ from hexa.experiments.harness import derive_seed
 from hexa.experiments.runner import Result, RunSpec
 
 NAME = "table1"
+ROUGH: dict[str, Any] = {
+    # the rough-terrain setup of config/sim-rough.yaml, t_con / t_des / detector aside
+    "gait.name": "adaptive",
+    "gait.stride_m": 0.04,
+    "gait.body_height_m": 0.12,
+    "gait.swing_height_m": 0.065,
+    "gait.swing_up_s": 0.3,
+    "gait.params": {"order": "tripod", "reads": ["femur"], "press_ticks": 4,
+                    "search_depth_m": 0.02, "reach_depth_m": 0.08},
+    "plugins.leveler": "support-plane",
+    "backend.sim.terrain.name": "mockup",
+    "backend.sim.terrain.params": {"spawn_at": 0.0},
+}
 DEFAULTS: dict[str, Any] = {
     "runs": 10,
     # the paper's column order: (t_con ms, t_des s)
@@ -26,10 +39,9 @@ DEFAULTS: dict[str, Any] = {
     "window_s": 5.0,
     "calibrate": {"swings": 3},
     "hexa": {
-        "gait.name": "adaptive",
-        "gait.params": {"order": "tripod"},
-        "backend.sim.terrain.name": "mockup",
-        "backend.sim.terrain.params": {"spawn_at": 0.0},
+        **ROUGH,
+        # the paper's detector: expected = set point, ε calibrated per cell
+        "plugins.contact_detector": "position-error",
     },
 }
 PAPER = {  # (t_con ms, t_des s) -> (traverse time s, velocity cm/s), Table 1
