@@ -20,8 +20,10 @@ from types import TracebackType
 from hexa.emulator.chain import ServoChain
 from hexa.errors import TransportError
 
-_SPIN_S = 0.001
-"""Below this, sleeping overshoots: spin instead."""
+_SPIN_S = 0.00015
+"""Sleep until this long before a reply is due, then spin: ``time.sleep`` wakes up to about
+0.1 ms late (timer slack, scheduling), and a longer spin would hold a core the master may need
+(on a small machine the master's own wake-up then waits for the spin to end)."""
 _NO_SLAVE_RETRY_S = 0.05
 """Pause before reading again when the master side reports that no slave is open."""
 _CHUNK = 4096
@@ -138,7 +140,7 @@ class PtyEmulator:
 
 def _sleep_until(target: float) -> None:
     while (remaining := target - time.perf_counter()) > 0:
-        if remaining > 2 * _SPIN_S:
+        if remaining > _SPIN_S:
             time.sleep(remaining - _SPIN_S)
 
 

@@ -1,14 +1,18 @@
 """A transport over a real serial port (USB2Dynamixel, U2D2, a UART, or a pseudo-terminal).
 
-Built on pyserial-asyncio: the event loop watches the port's file descriptor and a small
-protocol appends what arrives to a buffer and wakes the one pending read. Port tuning that a
-pseudo-terminal or some adapters refuse (the low-latency flag, RTS/DTR, RS-485 mode) is tried
-and, on refusal, logged at debug level and ignored.
+pyserial opens and configures the port; after that the event loop owns its file descriptor
+directly: a write goes straight to ``os.write`` (the loop's writer callback only takes over a
+remainder the driver would not accept at once), and one reader callback appends whatever
+``os.read`` returns to a buffer and wakes the one pending read. That is the lean path: no
+per-write loop iteration, no pyserial ``select`` per read. Port tuning that a pseudo-terminal
+or some adapters refuse (the low-latency flag, RTS/DTR, RS-485 mode) is tried and, on
+refusal, logged at debug level and ignored.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import logging
 import os
 from collections.abc import Callable
@@ -16,7 +20,6 @@ from pathlib import Path
 from typing import Any
 
 import serial
-import serial_asyncio
 
 from hexa.errors import ConfigError, TransportError
 from hexa.transports.base import Transport
@@ -28,11 +31,12 @@ try:
 except ImportError:  # pragma: no cover - not POSIX
     _TermiosError = OSError  # type: ignore[misc,assignment]
 _FLUSH_ERRORS = (OSError, serial.SerialException, _TermiosError)
+_READ_CHUNK = 4096
 _OPTIONS = frozenset({"echo", "low_latency", "rs485", "rts", "dtr", "exclusive", "latency_s"})
 
 
-class _Receiver(asyncio.Protocol):
-    """Collects received bytes and wakes the waiting read."""
+class _Receiver:
+    """Collects received bytes and wakes the waiting read; notes when the port goes away."""
 
     def __init__(self) -> None:
         self.buffer = bytearray()
@@ -103,8 +107,11 @@ class SerialTransport(Transport):
         self.exclusive = exclusive
         self.latency_s = latency_s if latency_s is not None else 0.0
         self._detect_latency = latency_s is None
-        self._transport: serial_asyncio.SerialTransport | None = None
+        self._serial: serial.SerialBase | None = None
+        self._fd = -1
+        self._loop: asyncio.AbstractEventLoop | None = None
         self._receiver: _Receiver | None = None
+        self._pending_out = bytearray()
 
     @property
     def is_open(self) -> bool:
@@ -115,17 +122,20 @@ class SerialTransport(Transport):
         if self.is_open:
             return
         loop = asyncio.get_running_loop()
-        kwargs: dict[str, Any] = {"baudrate": self.baudrate}
+        kwargs: dict[str, Any] = {"baudrate": self.baudrate, "timeout": 0}
         if self.exclusive is not None:
             kwargs["exclusive"] = self.exclusive
         try:
-            transport, receiver = await serial_asyncio.create_serial_connection(
-                loop, _Receiver, self.port, **kwargs
-            )
-        except (serial.SerialException, OSError, ValueError) as exc:
+            port = serial.serial_for_url(self.port, **kwargs)
+            fd = port.fileno()
+        except (serial.SerialException, OSError, ValueError, AttributeError) as exc:
             raise TransportError(f"cannot open: {exc}", port=self.port) from None
-        self._transport, self._receiver = transport, receiver
-        self._tune(transport.serial)
+        os.set_blocking(fd, False)
+        self._serial, self._fd, self._loop = port, fd, loop
+        self._receiver = _Receiver()
+        self._pending_out = bytearray()
+        self._tune(port)
+        loop.add_reader(fd, self._on_readable)
         if self._detect_latency:
             self.latency_s = ftdi_latency_s(self.port) or 0.0
             if self.latency_s > 0.002:
@@ -134,6 +144,41 @@ class SerialTransport(Transport):
                     "(/sys/bus/usb-serial/devices/*/latency_timer)", self.port,
                     self.latency_s * 1e3,
                 )
+
+    def _on_readable(self) -> None:
+        receiver = self._receiver
+        if receiver is None:
+            return
+        try:
+            data = os.read(self._fd, _READ_CHUNK)
+        except BlockingIOError:
+            return
+        except OSError as exc:  # EIO: the other end of a pty went away; a USB adapter unplugged
+            self._lose(exc)
+            return
+        if not data:
+            self._lose(None)
+            return
+        receiver.data_received(data)
+
+    def _on_writable(self) -> None:
+        try:
+            n = os.write(self._fd, self._pending_out)
+        except BlockingIOError:
+            return
+        except OSError as exc:
+            self._lose(exc)
+            return
+        del self._pending_out[:n]
+        if not self._pending_out and self._loop is not None:
+            self._loop.remove_writer(self._fd)
+
+    def _lose(self, exc: Exception | None) -> None:
+        if self._loop is not None and self._fd >= 0:
+            self._loop.remove_reader(self._fd)
+            self._loop.remove_writer(self._fd)
+        if self._receiver is not None:
+            self._receiver.connection_lost(exc)
 
     def _tune(self, port: serial.Serial) -> None:
         def attempt(what: str, action: Callable[[], object]) -> None:
@@ -154,11 +199,16 @@ class SerialTransport(Transport):
             attempt("DTR", lambda: setattr(port, "dtr", self.dtr))
 
     async def close(self) -> None:
-        transport, self._transport = self._transport, None
+        port, self._serial = self._serial, None
         receiver, self._receiver = self._receiver, None
-        if transport is not None:
-            transport.close()
-            await asyncio.sleep(0)  # let connection_lost run and release the device
+        if port is not None:
+            if self._loop is not None and not self._loop.is_closed():
+                self._loop.remove_reader(self._fd)
+                self._loop.remove_writer(self._fd)
+            with contextlib.suppress(*_FLUSH_ERRORS):
+                port.close()
+            self._fd = -1
+            await asyncio.sleep(0)
         if receiver is not None:
             receiver.lost = True
             receiver._wake()
@@ -174,8 +224,21 @@ class SerialTransport(Transport):
 
     def write(self, data: bytes) -> None:
         self._live()
-        assert self._transport is not None
-        self._transport.write(data)
+        if self._pending_out:
+            self._pending_out += data
+            return
+        try:
+            n = os.write(self._fd, data)
+        except BlockingIOError:
+            n = 0
+        except OSError as exc:
+            self._lose(exc)
+            self._live()
+            return
+        if n < len(data):
+            self._pending_out += data[n:]
+            assert self._loop is not None
+            self._loop.add_writer(self._fd, self._on_writable)
 
     async def read(self, deadline: float) -> bytes:
         receiver = self._receiver
@@ -206,9 +269,9 @@ class SerialTransport(Transport):
         if receiver is None:
             return
         receiver.buffer.clear()
-        if self._transport is not None:
+        if self._serial is not None:
             try:
-                self._transport.serial.reset_input_buffer()
+                self._serial.reset_input_buffer()
             except _FLUSH_ERRORS as exc:
                 log.debug("%s: input flush failed (%s)", self.port, exc)
 
