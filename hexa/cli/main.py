@@ -25,6 +25,8 @@ COMMANDS = [
     "render",
     "run",
     "calibrate",
+    "bench",
+    "doctor",
 ]
 
 

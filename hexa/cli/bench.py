@@ -1,0 +1,122 @@
+"""``hexa bench bus|cycle|sim``: performance figures measured in one run (see
+docs/performance.md).
+
+* ``bus --port PATH``: round trip of a 2-byte READ through hexa and through DynamixelSDK's
+  ``read2ByteTxRx``, alternating on the same port; median, p99, ratio hexa / SDK.
+* ``cycle [--gait tripod|pentapod]``: the adaptive gait's swing-down step (SYNC WRITE of the
+  swinging legs' set points, READ of each swinging femur) on the wire-timed pty emulator at
+  1 Mbaud with return delay 0, against the wire floor of its bytes.
+* ``sim``: real-time factor of a twin walking run through the runtime, in virtual time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+from hexa.cli.common import ax_baud_rate
+from hexa.errors import ConfigError
+
+
+def register(subparsers: Any) -> None:
+    parser: argparse.ArgumentParser = subparsers.add_parser(
+        "bench", help="measure bus latency, control step time and the twin's real-time factor",
+        description=__doc__.splitlines()[0] if __doc__ else None,
+    )
+    kinds = parser.add_subparsers(dest="bench", metavar="KIND", parser_class=type(parser))
+    kinds.required = True
+
+    bus = kinds.add_parser("bus", help="READ round trip: hexa vs DynamixelSDK on one port")
+    bus.add_argument("--port", required=True, metavar="PATH", help="serial port (or pty link)")
+    bus.add_argument("--count", type=int, default=1000, help="READs each (default 1000)")
+    bus.add_argument("--id", type=int, default=1, help="servo id to read (default 1)")
+    bus.add_argument("--baud", default="1000000", metavar="BPS", help="line rate")
+    _json(bus)
+    bus.set_defaults(func=run_bus)
+
+    cycle = kinds.add_parser("cycle", help="swing-down control step vs the wire floor")
+    cycle.add_argument("--gait", choices=("tripod", "pentapod"), default="tripod")
+    cycle.add_argument("--count", type=int, default=500, help="steps (default 500)")
+    cycle.add_argument("--port", metavar="PATH",
+                       help="measure on this port instead of a fresh `hexa emulate` pty")
+    _json(cycle)
+    cycle.set_defaults(func=run_cycle)
+
+    sim = kinds.add_parser("sim", help="real-time factor of a twin walking run")
+    sim.add_argument("--gait", default="adaptive", help="gait plugin (default adaptive)")
+    sim.add_argument("--seconds", type=float, default=10.0, help="simulated walking time")
+    sim.add_argument("--t-con-ms", type=float, default=4.0, help="control period (default 4)")
+    sim.add_argument("--config", metavar="CONFIG", help="run config (default: the built-in "
+                                                         "flat-ground twin)")
+    _json(sim)
+    sim.set_defaults(func=run_sim)
+
+
+def _json(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _positive(value: float, option: str) -> None:
+    if not value > 0:
+        raise ConfigError(f"{value} must be positive", field=option)
+
+
+def _emit(args: argparse.Namespace, figures: dict[str, Any], lines: list[str]) -> int:
+    from hexa.bench import machine
+
+    figures = {**figures, "machine": machine()}
+    if args.json:
+        print(json.dumps(figures, allow_nan=True))
+    else:
+        print("\n".join(lines))
+        m = figures["machine"]
+        print(f"on {m['cpu']}, {m['cores']} cores, load {m['loadavg_1m']}")
+    return 0
+
+
+def run_bus(args: argparse.Namespace) -> int:
+    from hexa.bench import bench_bus
+
+    _positive(args.count, "--count")
+    if not 0 <= args.id <= 253:
+        raise ConfigError(f"{args.id} outside 0..253", field="--id")
+    f = bench_bus(args.port, count=args.count, servo_id=args.id, baudrate=ax_baud_rate(args.baud))
+    return _emit(args, f, [
+        f"2-byte READ of servo {args.id} on {args.port}, {f['count']} each, alternating:",
+        f"  hexa  median {f['hexa_median_us']:7.0f} us  p99 {f['hexa_p99_us']:7.0f} us"
+        f"  ({f['hexa_failures']} failed)",
+        f"  SDK   median {f['sdk_median_us']:7.0f} us  p99 {f['sdk_p99_us']:7.0f} us"
+        f"  ({f['sdk_failures']} failed)",
+        f"  ratio hexa / SDK {f['ratio']:.2f}  (target <= 0.8)",
+    ])
+
+
+def run_cycle(args: argparse.Namespace) -> int:
+    from hexa.bench import bench_cycle
+
+    _positive(args.count, "--count")
+    f = bench_cycle(args.gait, count=args.count, port=args.port)
+    return _emit(args, f, [
+        f"{args.gait} swing-down step: SYNC WRITE of {f['servos_written']} set points + "
+        f"{f['femurs_read']} femur READ(s), 1 Mbaud, return delay 0, {f['count']} steps:",
+        f"  t_con median {f['t_con_us']:.0f} us (p99 {f['t_con_p99_us']:.0f} us), "
+        f"wire floor {f['wire_floor_us']:.0f} us, ratio {f['ratio']:.2f}  (target <= 1.25)",
+    ])
+
+
+def run_sim(args: argparse.Namespace) -> int:
+    from hexa.bench import bench_sim
+
+    _positive(args.seconds, "--seconds")
+    _positive(args.t_con_ms, "--t-con-ms")
+    f = bench_sim(args.gait, seconds=args.seconds, t_con_ms=args.t_con_ms, config=args.config)
+    if not math.isfinite(f.get("rtf", math.nan)):
+        raise ConfigError("the walk did not run", field="--seconds")
+    return _emit(args, f, [
+        f"twin walking, {args.gait} at t_con {args.t_con_ms:g} ms: {f['sim_s']:.1f} s simulated "
+        f"in {f['wall_s']:.2f} s wall ({f['cpu_s']:.2f} s CPU)",
+        f"  real-time factor {f['rtf']:.1f}x wall, {f['rtf_cpu']:.1f}x per core  (target >= 20)"
+        + ("  - the robot fell" if f.get("fell") else ""),
+    ])

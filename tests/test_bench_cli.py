@@ -1,0 +1,79 @@
+"""hexa bench: the JSON each kind prints, its keys and that the figures are sane (no timing
+targets are asserted: benchmarks print figures, tests check their shape)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from hexa.bench import step_floor_us, swing_servos
+from hexa.cli.main import main
+from hexa.emulator import ServoChain
+from hexa.emulator.pty import PtyEmulator
+
+
+@pytest.fixture
+def link(tmp_path: Path) -> Iterator[str]:
+    path = str(tmp_path / "ttyAX")
+    with PtyEmulator(ServoChain.kinematic(range(1, 19)), path):
+        yield path
+
+
+def _json(argv: list[str], capsys: pytest.CaptureFixture[str]) -> dict[str, Any]:
+    assert main([*argv, "--json"]) == 0
+    result: dict[str, Any] = json.loads(capsys.readouterr().out)
+    assert result["machine"]["cores"] >= 1
+    return result
+
+
+def test_wire_floor_counts_the_bytes() -> None:
+    written, femurs = swing_servos("tripod")
+    assert (len(written), len(femurs)) == (9, 3)
+    # SYNC WRITE 8 + 3*9 = 35 bytes, 3 READs of 8 + 8 bytes, 10 us a byte at 1 Mbaud
+    assert step_floor_us(9, 3, 1_000_000) == pytest.approx(830.0)
+    assert step_floor_us(*map(len, swing_servos("pentapod")), 1_000_000) == pytest.approx(330.0)
+
+
+def test_bench_bus_json(link: str, capsys: pytest.CaptureFixture[str]) -> None:
+    f = _json(["bench", "bus", "--port", link, "--count", "8", "--id", "3"], capsys)
+    for key in ("hexa_median_us", "hexa_p99_us", "sdk_median_us", "sdk_p99_us", "ratio"):
+        assert math.isfinite(f[key]) and f[key] > 0, key
+    assert f["ratio"] == pytest.approx(f["hexa_median_us"] / f["sdk_median_us"])
+    assert f["hexa_p99_us"] >= f["hexa_median_us"] and f["sdk_p99_us"] >= f["sdk_median_us"]
+    # wire timing: no READ beats its 16 bytes plus the 500 us default return delay
+    assert min(f["hexa_median_us"], f["sdk_median_us"]) >= 0.9 * 660
+    assert f["hexa_failures"] == f["sdk_failures"] == 0
+
+
+def test_bench_cycle_json_on_a_given_port(link: str, capsys: pytest.CaptureFixture[str]) -> None:
+    f = _json(["bench", "cycle", "--gait", "pentapod", "--count", "10", "--port", link], capsys)
+    assert f["wire_floor_us"] == pytest.approx(330.0)
+    assert f["ratio"] == pytest.approx(f["t_con_us"] / f["wire_floor_us"])
+    assert f["t_con_us"] >= 0.9 * f["wire_floor_us"]  # the emulator keeps wire time
+
+
+def test_bench_cycle_starts_its_own_emulator(capsys: pytest.CaptureFixture[str]) -> None:
+    f = _json(["bench", "cycle", "--count", "5"], capsys)
+    assert (f["gait"], f["servos_written"], f["femurs_read"]) == ("tripod", 9, 3)
+    assert f["t_con_us"] >= 0.9 * f["wire_floor_us"] == pytest.approx(0.9 * 830)
+
+
+def test_bench_sim_json(capsys: pytest.CaptureFixture[str]) -> None:
+    f = _json(["bench", "sim", "--gait", "tripod", "--seconds", "0.3"], capsys)
+    assert f["rtf"] > 0 and f["rtf_cpu"] > 0
+    assert f["sim_s"] >= 0.3 and f["ticks"] > 0 and f["fell"] is False
+
+
+@pytest.mark.parametrize("argv", [
+    ["bench", "bus", "--port", "/dev/null", "--count", "0"],
+    ["bench", "bus", "--port", "/dev/hexa-no-such-port", "--count", "2"],
+    ["bench", "sim", "--seconds", "-1"],
+])
+def test_user_errors_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 2
+    assert "error" in capsys.readouterr().err
