@@ -10,7 +10,11 @@ Scenarios, each for ``--seconds`` of simulated time:
 * ``bus-only`` — the same loop against a KinematicShaft chain (no physics): the cost of the
   bus, the loop and the emulator alone, for comparison.
 
-Usage: ``.venv/bin/python benchmarks/bench_sim.py [--seconds 5] [--profile]``.
+Each line gives the real-time factor over wall time and over this process's CPU time (one
+core; the fairer figure on a shared machine). ``--physics-dt 0.0025`` runs the twin at the
+coarser step the config allows.
+
+Usage: ``.venv/bin/python benchmarks/bench_sim.py [--seconds 5] [--physics-dt S] [--profile]``.
 """
 
 from __future__ import annotations
@@ -19,10 +23,12 @@ import argparse
 import cProfile
 import math
 import pstats
+import time
 
 from hexa import clock
 from hexa.bus import Bus
 from hexa.config.robot import RobotDescription
+from hexa.config.sim import SimConfig
 from hexa.emulator.chain import ServoChain
 from hexa.sim.twin import Twin
 from hexa.sim.virtual_time import run_virtual
@@ -59,30 +65,32 @@ async def _control_loop(transport: Transport, stance: dict[int, int], seconds: f
             await ticker.tick()
 
 
-def bench(name: str, seconds: float) -> tuple[float, float]:
-    """(simulated seconds, wall seconds) of one scenario."""
+def bench(
+    name: str, seconds: float, sim: SimConfig | None = None
+) -> tuple[float, float, float]:
+    """(simulated seconds, wall seconds, CPU seconds) of one scenario, set-up excluded."""
     if name == "physics":
-        world = World(ROBOT)
+        world = World(ROBOT, sim)
         world.hold(world.stance_ticks)
-        start = clock.wall()
+        start, cpu = clock.wall(), time.process_time()
         world.advance_to(seconds)
-        return seconds, clock.wall() - start
+        return seconds, clock.wall() - start, time.process_time() - cpu
     if name == "bus-only":
         chain = ServoChain.kinematic(ROBOT.servo_ids)
         stance = dict.fromkeys(ROBOT.servo_ids, 512)
-        start = clock.wall()
+        start, cpu = clock.wall(), time.process_time()
         run_virtual(_control_loop(LoopbackTransport(chain), stance, seconds, False))
-        return seconds, clock.wall() - start
-    twin = Twin(ROBOT)
+        return seconds, clock.wall() - start, time.process_time() - cpu
+    twin = Twin(ROBOT, sim)
     stance = {sid: round(t) for sid, t in zip(ROBOT.servo_ids, twin.world.stance_ticks,
                                               strict=True)}
-    start = clock.wall()
+    start, cpu = clock.wall(), time.process_time()
     run_virtual(_control_loop(twin.transport(), stance, seconds, name == "stepping"),
                 advance=twin.advance)
-    elapsed = clock.wall() - start
+    elapsed, cpu = clock.wall() - start, time.process_time() - cpu
     if twin.world.fell:
         print(f"  warning: the robot fell during {name}")
-    return seconds, elapsed
+    return seconds, elapsed, cpu
 
 
 def main() -> None:
@@ -90,13 +98,16 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds each")
     parser.add_argument("--profile", action="store_true", help="cProfile the stepping run")
     parser.add_argument("--only", choices=("physics", "standing", "stepping", "bus-only"))
+    parser.add_argument("--physics-dt", type=float, default=None, help="MuJoCo step [s]")
     args = parser.parse_args()
+    sim = SimConfig(physics_dt=args.physics_dt) if args.physics_dt else SimConfig()
     names = [args.only] if args.only else ["physics", "standing", "stepping", "bus-only"]
-    print(f"t_con {T_CON * 1e3:.0f} ms, SYNC WRITE of 18 goals + 3 READs per period")
+    print(f"t_con {T_CON * 1e3:.0f} ms, SYNC WRITE of 18 goals + 3 READs per period, "
+          f"physics_dt {sim.physics_dt * 1e3:g} ms")
     for name in names:
-        sim_s, wall_s = bench(name, args.seconds)
-        rtf = sim_s / wall_s
-        print(f"{name:>9}: {sim_s:.1f} s simulated in {wall_s:.2f} s wall -> RTF {rtf:.1f}x")
+        sim_s, wall_s, cpu_s = bench(name, args.seconds, sim)
+        print(f"{name:>9}: {sim_s:.1f} s simulated in {wall_s:.2f} s wall ({cpu_s:.2f} s CPU)"
+              f" -> RTF {sim_s / wall_s:.1f}x wall, {sim_s / cpu_s:.1f}x CPU")
     if args.profile:
         profiler = cProfile.Profile()
         profiler.enable()

@@ -1,0 +1,24 @@
+"""The swing-down control step against the wire floor, tripod and pentapod (what
+``hexa bench cycle`` runs), on a fresh wire-timed ``hexa emulate`` pty at return delay 0.
+
+Usage: ``.venv/bin/python benchmarks/bench_cycle.py [--count 500]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from hexa.bench import bench_cycle, machine
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--count", type=int, default=500)
+    args = parser.parse_args()
+    for gait in ("tripod", "pentapod"):
+        print(json.dumps({**bench_cycle(gait, count=args.count), "machine": machine()}))
+
+
+if __name__ == "__main__":
+    main()
