@@ -26,7 +26,7 @@ from typing import Any, TypeVar
 
 from hexa.bus import Bus
 from hexa.config.robot import RobotDescription
-from hexa.errors import ConfigError, TransportError
+from hexa.errors import BusTimeout, ConfigError, CorruptReply, TransportError
 from hexa.protocol.packet import BROADCAST_ID, OVERHEAD
 from hexa.transports.serial import SerialTransport
 
@@ -293,14 +293,21 @@ async def bus_cpu(port: str, idle_s: float, busy_s: float, servo_id: int = 1,
         await bus.ping(servo_id)
         idle = await _cpu_share(lambda: asyncio.sleep(idle_s))
 
+        failures = 0
+
         async def busy() -> None:
+            nonlocal failures
             end = time.perf_counter() + busy_s
             while time.perf_counter() < end:
-                await bus.read_bytes(servo_id, PRESENT_POSITION, 2)
+                try:
+                    await bus.read_bytes(servo_id, PRESENT_POSITION, 2)
+                except (BusTimeout, CorruptReply):
+                    failures += 1  # a scheduling hiccup on a loaded machine: keep measuring
 
         busy_share = await _cpu_share(busy)
         reads = bus.stats.transactions
-    return {"idle_cpu": idle, "busy_cpu": busy_share, "reads": float(reads)}
+    return {"idle_cpu": idle, "busy_cpu": busy_share, "reads": float(reads),
+            "failures": float(failures)}
 
 
 async def _cpu_share(work: Callable[[], Awaitable[None]]) -> float:

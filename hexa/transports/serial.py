@@ -32,6 +32,8 @@ except ImportError:  # pragma: no cover - not POSIX
     _TermiosError = OSError  # type: ignore[misc,assignment]
 _FLUSH_ERRORS = (OSError, serial.SerialException, _TermiosError)
 _READ_CHUNK = 4096
+_EMPTY_READS_LOST = 8
+"""Consecutive readable-but-empty reads after which the port is taken as gone."""
 _OPTIONS = frozenset({"echo", "low_latency", "rs485", "rts", "dtr", "exclusive", "latency_s"})
 
 
@@ -112,6 +114,7 @@ class SerialTransport(Transport):
         self._loop: asyncio.AbstractEventLoop | None = None
         self._receiver: _Receiver | None = None
         self._pending_out = bytearray()
+        self._empty_reads = 0
 
     @property
     def is_open(self) -> bool:
@@ -134,6 +137,7 @@ class SerialTransport(Transport):
         self._serial, self._fd, self._loop = port, fd, loop
         self._receiver = _Receiver()
         self._pending_out = bytearray()
+        self._empty_reads = 0
         self._tune(port)
         loop.add_reader(fd, self._on_readable)
         if self._detect_latency:
@@ -157,8 +161,13 @@ class SerialTransport(Transport):
             self._lose(exc)
             return
         if not data:
-            self._lose(None)
+            # readable yet empty: a flush raced the wake-up, or the device hung up (then the
+            # loop keeps reporting it readable, and the empties keep coming)
+            self._empty_reads += 1
+            if self._empty_reads >= _EMPTY_READS_LOST:
+                self._lose(None)
             return
+        self._empty_reads = 0
         receiver.data_received(data)
 
     def _on_writable(self) -> None:
