@@ -30,16 +30,10 @@ def error_of(path: Path, **kw: object) -> str:
 
 @pytest.fixture
 def examples(tmp_path: Path) -> Path:
-    """The example configs, next to the shared robot description (generated if not yet
-    written)."""
-    for name in ("sim-flat.yaml", "sim-rough.yaml", "hardware.yaml"):
-        shutil.copy(CONFIG_DIR / name, tmp_path / name)
-    robot = CONFIG_DIR / "robot.yaml"
-    if robot.exists():
-        shutil.copy(robot, tmp_path / "robot.yaml")
-    else:
-        dumped = RobotDescription().model_dump(mode="json")
-        (tmp_path / "robot.yaml").write_text(yaml.safe_dump(dumped))
+    """A copy of config/: the example configs, the shared robot description and the
+    calibration files they reference."""
+    for path in CONFIG_DIR.glob("*.yaml"):
+        shutil.copy(path, tmp_path / path.name)
     return tmp_path
 
 
@@ -48,7 +42,7 @@ def test_examples_load(examples: Path) -> None:
     assert flat.backend.kind == "sim" and flat.gait.name == "tripod"
     assert flat.backend.sim.terrain.name == "flat"
     rough = load_config(examples / "sim-rough.yaml")
-    assert rough.gait.name == "adaptive" and rough.gait.params == {"order": "tripod"}
+    assert rough.gait.name == "adaptive" and rough.gait.params["order"] == "tripod"
     assert rough.gait.t_con_ms == 4.0 and rough.gait.t_des_s == 0.5
     assert rough.run.distance_m == 2.1
     hw = load_config(examples / "hardware.yaml")
