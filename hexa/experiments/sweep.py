@@ -1,11 +1,12 @@
-"""Beyond the paper: a t_con × t_des grid on the mockup, with and without latency compensation.
+"""Beyond the paper: a t_con × t_des grid, with and without latency compensation.
 
-Every grid point walks the adaptive tripod over the block track for ``duration_s`` with each
-contact detector of ``detectors`` — ``position-error`` (expected = the set point: no
+Every grid point walks the adaptive tripod for ``duration_s`` (flat ground by default; ``hexa``
+holds the dotted config overrides, e.g. :data:`hexa.experiments.table1.ROUGH` for the mockup)
+with each contact detector of ``detectors`` — ``position-error`` (expected = the set point: no
 compensation) and ``predictive`` (expected = a model of the servo fed the same set points with
 the bus delays: the paper's earlier latency compensation). Drawn as heat maps per detector:
 velocity (mean over 5 s windows) and stability (the spread of the trunk's attitude,
-√(σ_roll² + σ_pitch²) from the IMU; falls marked). The default grid runs in minutes;
+√(σ_roll² + σ_pitch²) from the IMU; falls and faults marked). The default grid runs in minutes;
 ``hexa experiment sweep --grid 1,2,4,8,16,32,64:0.25,0.5,0.75,1,1.5`` goes wide.
 """
 
@@ -16,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 from hexa.experiments.runner import Result, RunSpec
-from hexa.experiments.table1 import ROUGH
 
 NAME = "sweep"
 DEFAULTS: dict[str, Any] = {
@@ -26,7 +26,11 @@ DEFAULTS: dict[str, Any] = {
     "duration_s": 30.0,
     "window_s": 5.0,
     "calibrate": {"swings": 3},
-    "hexa": dict(ROUGH),
+    "hexa": {
+        "gait.name": "adaptive",
+        "gait.params": {"order": "tripod"},
+        "backend.sim.terrain.name": "flat",
+    },
 }
 
 
@@ -87,7 +91,8 @@ def plot(doc: dict[str, Any], out_dir: Path) -> list[Path]:
             fig.colorbar(image, ax=ax, label=unit)
             for i, td in enumerate(t_dess):
                 for j, tc in enumerate(t_cons):
-                    mark = " ✕" if cells[(tc, td)]["fell"] else ""
+                    cell = cells[(tc, td)]
+                    mark = " ✕" if cell["fell"] else " !" if cell["reason"] != "done" else ""
                     ax.text(j, i, f"{values[i, j]:.2f}{mark}", ha="center", va="center",
                             fontsize=7, bbox={"facecolor": "white", "alpha": 0.7, "lw": 0})
             ax.set_xticks(range(len(t_cons)), [f"{t:g}" for t in t_cons])
@@ -95,5 +100,7 @@ def plot(doc: dict[str, Any], out_dir: Path) -> list[Path]:
             ax.set_xlabel("t_con [ms]")
             ax.set_ylabel("t_des [s]")
             ax.set_title(f"{detector}: {unit.split(' [')[0]}", fontsize=9)
-    fig.suptitle(f"Mockup, adaptive tripod, {config['duration_s']:g} s per point (✕ fell)")
+    terrain = config["hexa"].get("backend.sim.terrain.name", "flat")
+    fig.suptitle(f"Adaptive tripod on {terrain} ground, {config['duration_s']:g} s per point "
+                 "(✕ fell, ! stopped by a fault)")
     return [plots.save(fig, out_dir / "sweep.png")]

@@ -90,6 +90,7 @@ def reduce(config: dict[str, Any], results: list[Result]) -> dict[str, Any]:
             "per_run": {k: [r[k] for r in group] for k in (
                 "traverse_time_s", "velocity_m_s", "fell", "reason", "distance_m",
                 "roll_deg_std", "pitch_deg_std")},
+            "epsilon_ticks": group[0].get("epsilon_ticks") if group else None,
         })
     return {"cells": cells, "speedup": _speedup(cells)}
 
