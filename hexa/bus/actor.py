@@ -1,9 +1,10 @@
 """The bus actor: one task owns the transport and runs transactions strictly one at a time.
 
-Any number of coroutines call :meth:`Bus.transact` (or the operations built on it); each
-call appends a transaction to a queue and awaits its own future. The actor task takes
-transactions in order: reset input → write → [skip echo] → parse until the reply or the
-deadline → retry or resolve. The line is half duplex, so nothing else is ever on it.
+Any number of coroutines call :meth:`Bus.transact` (or the operations built on it). On an idle
+bus the caller runs its transaction in its own task, holding the bus's busy flag; otherwise it
+appends the transaction to a queue and awaits its own future, and the actor task takes queued
+transactions in order. Either way: reset input → write → [skip echo] → parse until the reply
+or the deadline → retry or resolve. The line is half duplex, so nothing else is ever on it.
 """
 
 from __future__ import annotations
@@ -80,6 +81,8 @@ class Bus(BusOperations):
         self._wakeup: asyncio.Future[None] | None = None
         self._task: asyncio.Task[None] | None = None
         self._current: Transaction | None = None
+        self._busy = False
+        """A caller runs a transaction in its own task (the fast path of :meth:`transact`)."""
         self._closing = False
         self._transport_closed = False
         self._failure: BaseException | None = None
@@ -217,15 +220,48 @@ class Bus(BusOperations):
         ``optional`` a missing reply returns ``None`` instead of raising. Raises
         :class:`BusTimeout`, :class:`CorruptReply`, :class:`BusClosed` or the transport's
         :class:`TransportError`.
+
+        On an idle bus (nothing queued, nothing on the wire) the caller's own task runs the
+        transaction, holding the bus meanwhile: no queue, future or actor wake-up. Otherwise
+        it queues and the actor runs it in turn.
         """
-        if self._task is None or self._closing or self._failure is not None:
+        task = self._task
+        if task is None or self._closing or self._failure is not None:
             raise self._refusal()
-        future: asyncio.Future[StatusPacket | None] = self._task.get_loop().create_future()
+        if not self._busy and self._current is None and not self._queue:
+            return await self._run_here(
+                Transaction(None, packet, reply_id, reply_params, retry, timeout, optional)
+            )
+        future: asyncio.Future[StatusPacket | None] = task.get_loop().create_future()
         self._queue.append(
             Transaction(future, packet, reply_id, reply_params, retry, timeout, optional)
         )
-        self._wake()
+        if not self._busy:
+            self._wake()
         return await future
+
+    async def _run_here(self, txn: Transaction) -> StatusPacket | None:
+        """The fast path: run ``txn`` in the calling task while the bus is marked busy (so
+        others queue behind it) and the guard names this task as the owner. A caller
+        cancelled with an attempt on the wire hands the rest of the transaction to the actor,
+        which finishes it as it would have finished a queued one."""
+        guard = self._guard
+        self._busy = True
+        guard._owner = asyncio.current_task()
+        try:
+            return await self._execute(txn, asyncio.get_running_loop())
+        except asyncio.CancelledError:
+            if txn.on_wire:
+                self._queue.appendleft(txn)
+            raise
+        except TransportError as exc:
+            self._fail(exc)
+            raise
+        finally:
+            self._busy = False
+            guard._owner = self._task
+            if self._queue or self._closing or self._failure is not None:
+                self._wake()
 
     def _refusal(self) -> BusClosed:
         if self._failure is not None:
@@ -240,10 +276,15 @@ class Bus(BusOperations):
         if self._wakeup is not None and not self._wakeup.done():
             self._wakeup.set_result(None)
 
+    def _fail(self, exc: TransportError) -> None:
+        self._failure = exc
+        log.error("transport %s failed: %s", self.port, exc)
+        self._fail_queued(exc)
+
     def _fail_queued(self, exc: BaseException) -> None:
         while self._queue:
             future = self._queue.popleft().future
-            if not future.done():
+            if future is not None and not future.done():
                 future.set_exception(exc)
 
     def _actor_done(self, task: asyncio.Task[None]) -> None:
@@ -252,8 +293,9 @@ class Bus(BusOperations):
             log.error("bus actor on %s crashed", self.port, exc_info=crash)
             self._failure = crash
         exc = self._refusal()
-        if self._current is not None and not self._current.future.done():
-            self._current.future.set_exception(exc)
+        current = self._current.future if self._current is not None else None
+        if current is not None and not current.done():
+            current.set_exception(exc)
         self._fail_queued(exc)
 
     # -- the actor ------------------------------------------------------------------------
@@ -262,8 +304,10 @@ class Bus(BusOperations):
         queue = self._queue
         loop = asyncio.get_running_loop()
         while True:
-            if not queue:
-                if self._closing:
+            if self._failure is not None:
+                return
+            if not queue or self._busy:
+                if self._closing and not self._busy:
                     return
                 self._wakeup = loop.create_future()
                 await self._wakeup
@@ -271,24 +315,22 @@ class Bus(BusOperations):
                 continue
             txn = queue.popleft()
             future = txn.future
-            if future.done():  # cancelled by its caller before it reached the wire
+            if future is not None and future.done():  # cancelled before it reached the wire
                 continue
             self._current = txn
             try:
                 result = await self._execute(txn, loop)
             except TransportError as exc:
-                self._failure = exc
-                log.error("transport %s failed: %s", self.port, exc)
-                if not future.done():
+                if future is not None and not future.done():
                     future.set_exception(exc)
                 self._current = None
-                self._fail_queued(exc)
+                self._fail(exc)
                 return
             except Exception as exc:
-                if not future.done():
+                if future is not None and not future.done():
                     future.set_exception(exc)
             else:
-                if not future.done():
+                if future is not None and not future.done():
                     future.set_result(result)
             self._current = None
 
@@ -296,22 +338,24 @@ class Bus(BusOperations):
         self, txn: Transaction, loop: asyncio.AbstractEventLoop
     ) -> StatusPacket | None:
         rec = self._rec
-        rec.transactions += 1
-        retry = txn.retry or self.retry
         reply_id = txn.reply_id
-        timeout = 0.0
-        if reply_id is not None:
-            timeout = (
-                txn.timeout
-                if txn.timeout is not None
-                else self.timeout_for(len(txn.packet), reply_id, txn.reply_params)
-            )
-        t0 = loop.time()
-        attempts = 0
-        only_corrupt = True
+        if not txn.on_wire:  # a fresh transaction (else: resuming one a caller left)
+            rec.transactions += 1
+            txn.t0 = loop.time()
+            if reply_id is not None:
+                txn.timeout_s = (
+                    txn.timeout
+                    if txn.timeout is not None
+                    else self.timeout_for(len(txn.packet), reply_id, txn.reply_params)
+                )
+        retry = txn.retry or self.retry
+        timeout = txn.timeout_s
         while True:
-            attempts += 1
-            outcome, status = await self._attempt(txn, timeout, loop)
+            if not txn.on_wire:
+                await self._attempt(txn, loop)
+            outcome, status = await self._receive(txn, loop)
+            txn.on_wire = False
+            attempts = txn.attempts
             if (outcome != _OK or attempts > 1) and reply_id is not None:
                 # A reply to this or an earlier attempt may still come. A retry of the same
                 # request may take it (same answer); a different request to this servo waits
@@ -319,7 +363,7 @@ class Bus(BusOperations):
                 self._late[reply_id] = (self._attempt_start + LATE_REPLY_WINDOW * timeout,
                                         txn.packet)
             if outcome == _OK:
-                rec.latency.add(loop.time() - t0)
+                rec.latency.add(loop.time() - txn.t0)
                 if status is not None:
                     self._last_error[status.servo_id] = status.code
                     if status.code:
@@ -330,7 +374,7 @@ class Bus(BusOperations):
                 if txn.optional:
                     return None
                 rec.timeouts += 1
-                only_corrupt = False
+                txn.only_corrupt = False
             else:
                 rec.corrupt += 1
             if not retry.should_retry("timeout" if outcome == _TIMEOUT else "corrupt", attempts):
@@ -338,40 +382,53 @@ class Bus(BusOperations):
             rec.retries += 1
         rec.failures += 1
         assert reply_id is not None
-        if only_corrupt:
-            raise CorruptReply(reply_id, attempts)
-        raise BusTimeout(reply_id, timeout, attempts)
+        if txn.only_corrupt:
+            raise CorruptReply(reply_id, txn.attempts)
+        raise BusTimeout(reply_id, timeout, txn.attempts)
 
-    async def _attempt(
-        self, txn: Transaction, timeout: float, loop: asyncio.AbstractEventLoop
-    ) -> tuple[int, StatusPacket | None]:
-        guard, parser, rec = self._guard, self._parser, self._rec
+    async def _attempt(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
+        """Write one attempt of ``txn`` (after waiting out a late reply it could be taken
+        for) and note what its reply phase needs."""
+        guard = self._guard
         packet = txn.packet
         if self._late and txn.reply_id in self._late:
             await self._outwait_late_reply(txn, loop)
         guard.reset_input()
-        parser.clear()
+        self._parser.clear()
         guard.write(packet)
         start = self._attempt_start = loop.time()
-        rec.bytes_tx += len(packet)
-        echo_left = len(packet) if self.echo else 0
+        self._rec.bytes_tx += len(packet)
+        txn.attempts += 1
+        txn.on_wire = True
+        txn.echo_left = len(packet) if self.echo else 0
+        txn.bad_length = False
+        txn.corrupt_before = self._parser.corrupt
         if txn.reply_id is None:
-            await self._wait_wire(start + wire_time(len(packet), self.baudrate), echo_left, loop)
+            txn.deadline = start + wire_time(len(packet), self.baudrate)
+        else:
+            txn.deadline = start + txn.timeout_s
+
+    async def _receive(
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop
+    ) -> tuple[int, StatusPacket | None]:
+        """The reply phase of the attempt on the wire; every step is kept in ``txn``, so a
+        cancellation between two reads loses nothing."""
+        if txn.reply_id is None:
+            await self._wait_wire(txn, loop)
             return _OK, None
-        deadline = start + timeout
-        corrupt_before = parser.corrupt
-        bad_length = False
+        guard, parser, rec = self._guard, self._parser, self._rec
+        deadline = txn.deadline
         while True:
             data = await guard.read(deadline)
             if not data:
                 if loop.time() < deadline:
                     continue
-                corrupt = bad_length or parser.corrupt != corrupt_before
+                corrupt = txn.bad_length or parser.corrupt != txn.corrupt_before
                 return (_CORRUPT if corrupt else _TIMEOUT), None
             rec.bytes_rx += len(data)
-            if echo_left:
-                skip = min(echo_left, len(data))
-                echo_left -= skip
+            if txn.echo_left:
+                skip = min(txn.echo_left, len(data))
+                txn.echo_left -= skip
                 if skip == len(data):
                     continue
                 data = data[skip:]
@@ -379,7 +436,7 @@ class Bus(BusOperations):
                 if status.servo_id != txn.reply_id:
                     rec.wrong_id += 1
                 elif len(status.params) != txn.reply_params:
-                    bad_length = True
+                    txn.bad_length = True
                 else:
                     return _OK, status
 
@@ -394,23 +451,22 @@ class Bus(BusOperations):
             return
         if packet == txn.packet:
             return
-        del self._late[txn.reply_id]
         while loop.time() < until:
             data = await self._guard.read(until)
             self._rec.bytes_rx += len(data)
+        self._late.pop(txn.reply_id, None)
 
-    async def _wait_wire(
-        self, until: float, echo_left: int, loop: asyncio.AbstractEventLoop
-    ) -> None:
+    async def _wait_wire(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
         """Let a request with no reply clear the line (and swallow its echo)."""
-        if echo_left:
+        until = txn.deadline
+        if txn.echo_left:
             deadline = until + self.timing.margin_s
-            while echo_left > 0:
+            while txn.echo_left > 0:
                 data = await self._guard.read(deadline)
                 if not data and loop.time() >= deadline:
                     break
                 self._rec.bytes_rx += len(data)
-                echo_left -= len(data)
+                txn.echo_left -= len(data)
         delay = until - loop.time()
         if delay > 0:
             await asyncio.sleep(delay)
