@@ -389,13 +389,13 @@ class Bus(BusOperations):
     async def _attempt(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
         """Write one attempt of ``txn`` (after waiting out a late reply it could be taken
         for) and note what its reply phase needs."""
-        guard = self._guard
+        transport = self._transport  # the guard is for others: this task holds the bus
         packet = txn.packet
         if self._late and txn.reply_id in self._late:
             await self._outwait_late_reply(txn, loop)
-        guard.reset_input()
+        transport.reset_input()
         self._parser.clear()
-        guard.write(packet)
+        transport.write(packet)
         start = self._attempt_start = loop.time()
         self._rec.bytes_tx += len(packet)
         txn.attempts += 1
@@ -416,10 +416,10 @@ class Bus(BusOperations):
         if txn.reply_id is None:
             await self._wait_wire(txn, loop)
             return _OK, None
-        guard, parser, rec = self._guard, self._parser, self._rec
+        read, parser, rec = self._transport.read, self._parser, self._rec
         deadline = txn.deadline
         while True:
-            data = await guard.read(deadline)
+            data = await read(deadline)
             if not data:
                 if loop.time() < deadline:
                     continue
@@ -452,7 +452,7 @@ class Bus(BusOperations):
         if packet == txn.packet:
             return
         while loop.time() < until:
-            data = await self._guard.read(until)
+            data = await self._transport.read(until)
             self._rec.bytes_rx += len(data)
         self._late.pop(txn.reply_id, None)
 
@@ -462,11 +462,15 @@ class Bus(BusOperations):
         if txn.echo_left:
             deadline = until + self.timing.margin_s
             while txn.echo_left > 0:
-                data = await self._guard.read(deadline)
+                data = await self._transport.read(deadline)
                 if not data and loop.time() >= deadline:
                     break
                 self._rec.bytes_rx += len(data)
                 txn.echo_left -= len(data)
         delay = until - loop.time()
         if delay > 0:
-            await asyncio.sleep(delay)
+            # on the virtual-time loop, with nothing else due first, move the clock there
+            # without a timer and a loop iteration (what the loop would do, only cheaper)
+            jump = getattr(loop, "jump_to", None)
+            if jump is None or not jump(until):
+                await asyncio.sleep(delay)
