@@ -36,12 +36,15 @@ from hexa import clock
 from hexa.bus.client import BusOperations
 from hexa.errors import BusTimeout, CorruptReply, SafeStop
 from hexa.events import EventBus, Fault, FaultKind
+from hexa.protocol.control_table import Register
 from hexa.runtime.joints import JointTable
 
 TickListener = Callable[["Tick"], None]
 T = TypeVar("T")
 BusJob = Callable[[BusOperations], Awaitable[Any]]
 
+_SETTING_REGISTERS = frozenset({"ID", "STATUS_RETURN_LEVEL", "RETURN_DELAY_TIME"})
+"""Registers whose writes the bus notes in its per-servo settings."""
 MAX_PERIOD_SAMPLES = 100_000
 """Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
 
@@ -90,6 +93,7 @@ class ControlLoop:
         self.max_missed_reads = max_missed_reads
         self._position_register = position_register
         self._goal_register = goal_register
+        self._goal: Register | None = None
         self._ticker = clock.Ticker(period_s)
         self._task: asyncio.Task[None] | None = None
         self._waiters: list[asyncio.Future[Tick]] = []
@@ -244,20 +248,23 @@ class ControlLoop:
         for waiter in waiters:
             if not waiter.done():
                 waiter.set_result(tick)
-        for listener in tuple(self._listeners):
-            listener(tick)
+        if self._listeners:
+            for listener in tuple(self._listeners):
+                listener(tick)
 
     async def _exchange(self, start: float, reads: set[int]) -> Tick:
         written = self.joints.changed()
         if written:
-            await self.bus.sync_write(self._goal_register, written)
+            await self._write_goals(written)
             self.joints.mark_written(written)
             self.writes += 1
         positions: dict[int, int] = {}
-        for sid in sorted(reads):
-            value = await self._read(sid)
-            if value is not None:
-                positions[sid] = value
+        if reads:
+            read = self._read
+            for sid in sorted(reads):
+                value = await read(sid)
+                if value is not None:
+                    positions[sid] = value
         jobs, self._jobs = self._jobs, []
         for job, future in jobs:
             if future.done():  # its caller was cancelled
@@ -271,6 +278,24 @@ class ControlLoop:
         tick = Tick(self.ticks, start, written, positions, clock.now())
         self.ticks += 1
         return tick
+
+    async def _write_goals(self, goals: Mapping[int, int]) -> None:
+        """One SYNC WRITE of ``goals``: encoded here (range-checked against the register),
+        skipping the per-servo register lookups of ``sync_write``; a register whose writes
+        change the bus's settings still goes through ``sync_write``."""
+        reg = self._goal
+        if reg is None:
+            reg = self._goal = self.bus.register(self._goal_register)
+        if reg.name in _SETTING_REGISTERS:
+            await self.bus.sync_write(reg, goals)
+            return
+        low, high, size = reg.minimum, reg.maximum, reg.size
+        data = {}
+        for sid, value in goals.items():
+            if not low <= value <= high:
+                reg.check(value)
+            data[sid] = value.to_bytes(size, "little")
+        await self.bus.sync_write_bytes(reg.address, data)
 
     async def _read(self, sid: int) -> int | None:
         try:
