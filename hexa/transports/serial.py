@@ -38,17 +38,24 @@ _OPTIONS = frozenset({"echo", "low_latency", "rs485", "rts", "dtr", "exclusive",
 
 
 class _Receiver:
-    """Collects received bytes and wakes the waiting read; notes when the port goes away."""
+    """Collects received bytes and wakes the waiting read; notes when the port goes away.
+
+    ``buffer`` is immutable ``bytes``: the usual reply arrives in one ``os.read`` and is
+    handed to the reader as it came, without a copy."""
+
+    __slots__ = ("buffer", "lost", "reason", "waiter")
 
     def __init__(self) -> None:
-        self.buffer = bytearray()
+        self.buffer = b""
         self.waiter: asyncio.Future[None] | None = None
         self.lost = False
         self.reason: Exception | None = None
 
     def data_received(self, data: bytes) -> None:
         self.buffer += data
-        self._wake()
+        waiter = self.waiter
+        if waiter is not None and not waiter.done():
+            waiter.set_result(None)
 
     def connection_lost(self, exc: Exception | None) -> None:
         self.lost = True
@@ -265,9 +272,9 @@ class SerialTransport(Transport):
                 finally:
                     timer.cancel()
                     receiver.waiter = None
-        if receiver.buffer:
-            data = bytes(receiver.buffer)
-            receiver.buffer.clear()
+        data = receiver.buffer
+        if data:
+            receiver.buffer = b""
             return data
         if receiver.lost:
             self._live()
@@ -277,7 +284,7 @@ class SerialTransport(Transport):
         receiver = self._receiver
         if receiver is None:
             return
-        receiver.buffer.clear()
+        receiver.buffer = b""
         if self._serial is not None:
             try:
                 self._serial.reset_input_buffer()
