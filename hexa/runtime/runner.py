@@ -1,7 +1,8 @@
 """Running a program on a robot with the right event loop, and the ``hexa run`` session.
 
 :func:`run` builds the robot from a config and runs ``main(robot)`` on a virtual-time loop for
-the twin, on a normal asyncio loop for a serial port. :func:`session` is what ``hexa run``
+the twin, on :func:`hexa.bench.realtime_loop` for a serial port (microsecond timers; the default
+epoll loop rounds sub-ms waits up to 1 ms). :func:`session` is what ``hexa run``
 does: stand up, walk to the run's limit (or a stop request, a fault, a fall), stand down,
 torque off, and summarise.
 """
@@ -46,7 +47,9 @@ def run(
 
     if robot.virtual:
         return run_virtual(enter())
-    return asyncio.run(enter())
+    from hexa.bench import run_realtime  # select(2): timers keep microseconds
+
+    return run_realtime(enter())
 
 
 run_on_twin = run
