@@ -149,11 +149,13 @@ def _ticks(ctx: GaitContext, leg: str, p: tuple[float, float, float]) -> Ticks3:
 
 
 async def calibrate(
-    robot: Robot, *, legs: Iterable[str] | None = None, swings: int = 3
+    robot: Robot, *, legs: Iterable[str] | None = None, swings: int = 3,
+    margin: float = MARGIN_TICKS,
 ) -> Calibration:
     """Stand ``robot`` up and calibrate ``legs`` (all by default) with ``swings`` free swings
-    each. Raises :class:`ConfigError` when the config has no contact detector that measures
-    errors (``plugins.contact_detector``)."""
+    each; ε = median + ``margin`` (the paper's 3 ticks by default). Raises
+    :class:`ConfigError` when the config has no contact detector that measures errors
+    (``plugins.contact_detector``)."""
     detector = robot.detector
     if detector is None or not callable(getattr(detector, "errors", None)):
         raise ConfigError(
@@ -167,7 +169,7 @@ async def calibrate(
     attach = getattr(detector, "attach", None)
     if callable(attach):
         attach(ctx)
-    result = Calibration(setup=_setup(robot, detector))
+    result = Calibration(setup={**_setup(robot, detector), "margin_ticks": margin})
     for leg in legs or ctx.joints.legs:
         errors: list[float] = []
         for _ in range(swings):
@@ -177,7 +179,7 @@ async def calibrate(
                 f"leg {leg}: no reading during its free swing (swing height too small for "
                 f"t_des / t_con steps above {CLEARANCE_M} m?)", field="gait.swing_height_m",
             )
-        result.legs[leg] = LegCalibration(leg, tuple(errors))
+        result.legs[leg] = LegCalibration(leg, tuple(errors), margin)
     return result
 
 

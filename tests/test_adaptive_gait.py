@@ -78,7 +78,9 @@ def test_flat_ground_every_swing_down_strikes_only_on_contact() -> None:
 
 
 def test_free_swings_in_the_air_never_strike_and_never_wait() -> None:
-    rig = {"backend.sim.terrain": {"name": "rig", "params": {"height": 0.4}}}
+    # trunk held 0.22 m up: the feet hang 10 cm above the floor, 2 cm above the deepest
+    # point a swing-down searches (8 cm below the expected ground)
+    rig = {"backend.sim.terrain": {"name": "rig", "params": {"height": 0.22}}}
     result = _walk(rig, cycles=1)
     events = result["events"]
     downs = [e for e in events if isinstance(e, PhaseChange) and e.phase == "swing_down"]

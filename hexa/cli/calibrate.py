@@ -2,7 +2,8 @@
 
 Stands the robot up (the twin by default, or a real robot / ``hexa emulate --world`` on
 ``--port``), swings each leg down in the air as the config's gait would, with the others
-supporting, and sets ε = median free-swing error + 3 ticks per leg (:mod:`hexa.calibration`).
+supporting, and sets ε = median free-swing error + 3 ticks per leg (:mod:`hexa.calibration`;
+``--margin`` changes the 3).
 The thresholds go to ``--out``, else to the file the config's ``calibration.file`` names (which
 need not exist yet), else ``calibration.yaml``; ``--json`` prints the result on stdout.
 """
@@ -31,6 +32,10 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--swings", default="3", metavar="N", help="free swings per leg (default 3)"
     )
+    parser.add_argument(
+        "--margin", default="3", metavar="TICKS",
+        help="eps = median free-swing error + TICKS (default 3, the paper's rule)",
+    )
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.set_defaults(func=run)
 
@@ -56,6 +61,16 @@ def _swings(text: str) -> int:
     return value
 
 
+def _margin(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{text!r} is not a number of ticks", field="--margin") from None
+    if not 0 <= value <= 100:
+        raise ConfigError(f"{value:g} must lie in 0..100", field="--margin")
+    return value
+
+
 def run(args: argparse.Namespace) -> int:
     from hexa.calibration import Calibration, calibrate, legs_argument, write_thresholds
     from hexa.runtime.robot import Robot
@@ -63,12 +78,13 @@ def run(args: argparse.Namespace) -> int:
 
     config_path = Path(args.config)
     swings = _swings(args.swings)
+    margin = _margin(args.margin)
     out = Path(args.out) if args.out else _configured_file(config_path) or Path("calibration.yaml")
     overrides = {"calibration.file": None}
 
     async def main(robot: Robot) -> Calibration:
         legs = legs_argument(args.leg, robot.joints.legs)
-        result = await calibrate(robot, legs=legs, swings=swings)
+        result = await calibrate(robot, legs=legs, swings=swings, margin=margin)
         await robot.stand_down()
         await robot.torque_off()
         return result

@@ -23,7 +23,7 @@ threshold is given, default 8), ``ignore_s`` (the start of a swing-down never ju
 0.012 s, at least its first step), and for ``predictive`` ``inertia`` [kg·m²], ``baudrate``,
 ``return_delay_us``, ``dt_s`` (default: the run's bus, taken in
 :meth:`PredictiveDetector.attach`) and ``track`` (share of the model's remaining error absorbed
-per step, default 0.1).
+per step while under ¾ ε, default 0.1).
 """
 
 from __future__ import annotations
@@ -200,14 +200,15 @@ class PredictiveDetector(PositionErrorDetector):
 
     def errors(self, step: SwingDownStep) -> list[tuple[int, float, float, float]]:
         """As the basic detector's, against the model; then each joint's bias moves by
-        ``track`` of the remaining difference (a slow model mismatch — gravity, the leg's own
-        inertia — is absorbed over a few tens of steps; a foot strike, which opens the gap by
-        about Δθ every step, is not)."""
+        ``track`` of the remaining difference while that is under ¾ ε: a slow model mismatch
+        (gravity, the leg's own inertia) is absorbed, a foot strike — the gap opening by up to
+        Δθ a step — is not, and a slow push stops the tracking once past ¾ ε."""
         found = super().errors(step)
         model = self._models.get(step.leg)
         if model is not None and not self.ignored(step):
-            for sid, read, expected, _ in found:
-                if sid in model.bias:
+            band = 0.75 * self.threshold(step.leg)
+            for sid, read, expected, error in found:
+                if sid in model.bias and error < band:
                     model.bias[sid] += self.track * (read - expected)
         return found
 
@@ -235,7 +236,7 @@ class _SwingModel:
         )
         self.commanded = 0
         self.bias: dict[int, float] = dict.fromkeys(self.read_ids, 0.0)
-        """Tracked offset of each joint from the model [ticks]."""
+        """Offset of each joint from the model [ticks], tracked (``track``)."""
 
     def command(self, k: int, set_points: tuple[int, int, int], at: float) -> None:
         """Step ``k``'s set points reach the servos at loop time ``at`` (once per step)."""

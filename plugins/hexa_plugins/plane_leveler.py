@@ -13,9 +13,9 @@ every foothold (on ground level on average, like the paper's mock-up, that is le
 over the feet's centroid (weight spread evenly), at the body height above the plane, turned by
 the gait's yaw step. ``params``: ``duration_s`` (default ``gait.leveling_s``), ``follow``
 (0..1, how much of the plane's tilt to follow, default 1; 0 levels like the equilibrium
-leveler), ``max_tilt_deg`` (the largest trunk tilt it commands, default 15). An unreachable
-target is approached halfway, then a quarter of the way, before giving up with the
-:class:`~hexa.errors.KinematicsError` naming the leg.
+leveler), ``max_tilt_deg`` (the largest trunk tilt it commands, default 15). When a foot would
+leave its reach anywhere along the way, the trunk goes only half or a quarter of the way, or
+stays where it is (the next steps re-place the feet).
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+import numpy as np
 
 from hexa.config.robot import RobotDescription
 from hexa.errors import ConfigError, KinematicsError
@@ -34,6 +36,7 @@ from hexa.runtime.odometry import centroid, fit_plane, yaw_rotate
 
 OWNER = "leveler"
 FALLBACKS = (0.5, 0.25)
+PATH_CHECKS = 8
 
 
 class SupportPlaneLeveler:
@@ -73,28 +76,81 @@ class SupportPlaneLeveler:
         roll = _clamp(math.atan(slope_left) * self.follow, self.max_tilt)
         return BodyPose(x, y, plane.z(x, y) + ctx.body_height, roll, pitch, yaw)
 
+    def _reachable_part(
+        self, ctx: GaitContext, start: BodyPose, target: BodyPose
+    ) -> BodyPose | None:
+        """``target``, or the pose half or a quarter of the way to it, whose whole path keeps
+        every foot within reach; None when not even a quarter is (the trunk then stays)."""
+        for u in (1.0, *FALLBACKS):
+            pose = lerp_pose(start, target, u)
+            if _path_reachable(ctx, start, pose):
+                return pose
+        return None
+
     async def level(
         self, ctx: GaitContext, outcomes: Sequence[SwingOutcome], *, yaw_step: float
     ) -> BodyPose:
-        """Shift the trunk into :meth:`target_pose` (or part of the way when it is out of
-        reach); publishes :class:`LevelingDone`."""
+        """Shift the trunk into :meth:`target_pose` (or part of the way when a foot would leave
+        its reach); publishes :class:`LevelingDone` with the pose reached."""
+        if self.follow >= 1.0:
+            relevel_odometry(ctx, self.max_tilt)
         start = ctx.odometry.body
         target = self.target_pose(ctx, yaw_step)
-        for u in (1.0, *FALLBACKS):
-            pose = lerp_pose(start, target, u)
-            try:
-                ctx.kinematics.set_points(dict(ctx.odometry.feet), pose)
-            except KinematicsError:
-                if u == FALLBACKS[-1]:
-                    raise
-                continue
-            target = pose
-            break
+        reached = self._reachable_part(ctx, start, target)
         duration = self.duration_s or ctx.config.gait.leveling_s
-        with ctx.joints.owned(OWNER, ctx.joints.ids):
-            await move_body(ctx, OWNER, target, duration)
+        if reached is not None:
+            target = reached
+            with ctx.joints.owned(OWNER, ctx.joints.ids):
+                await move_body(ctx, OWNER, target, duration)
+        else:
+            target = start
         ctx.publish(LevelingDone(time=ctx.now(), pose=target.as_tuple()))
         return target
+
+
+def relevel_odometry(ctx: GaitContext, max_tilt: float) -> None:
+    """Turn the whole odometry frame (trunk and feet, about the feet's centroid) so that the
+    support plane is horizontal: nothing moves (every foot keeps its place relative to the
+    trunk), but the frame no longer carries the tilt the measured footholds put into it — the
+    next leveling "level" is parallel to the footholds, and the planned footholds (nominal
+    stance under a level trunk) stay where the legs reach. Tilts above ``max_tilt`` are left."""
+    odo = ctx.odometry
+    feet = list(odo.feet.values())
+    n = np.asarray(fit_plane(feet).normal)
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(n, z)
+    s = float(np.linalg.norm(axis))
+    angle = math.atan2(s, float(n @ z))
+    if s < 1e-9 or angle > max_tilt:
+        return
+    k = axis / s
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    r = np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+    pivot = np.asarray(centroid(feet))
+
+    def turn(p: tuple[float, float, float]) -> tuple[float, float, float]:
+        x, y, zz = (r @ (np.asarray(p) - pivot) + pivot).tolist()
+        return (x, y, zz)
+
+    odo.feet = {leg: turn(p) for leg, p in odo.feet.items()}
+    body = odo.body
+    m = r @ np.asarray(body.rotation())
+    x, y, zz = turn((body.x, body.y, body.z))
+    odo.body = BodyPose(
+        x, y, zz, math.atan2(m[2, 1], m[2, 2]), math.asin(max(-1.0, min(1.0, -m[2, 0]))),
+        math.atan2(m[1, 0], m[0, 0]),
+    )
+
+
+def _path_reachable(ctx: GaitContext, start: BodyPose, target: BodyPose) -> bool:
+    """Every foot stays within reach along the trunk's straight path (checked at 1/8 steps)."""
+    feet = dict(ctx.odometry.feet)
+    try:
+        for k in range(1, PATH_CHECKS + 1):
+            ctx.kinematics.set_points(feet, lerp_pose(start, target, k / PATH_CHECKS))
+    except KinematicsError:
+        return False
+    return True
 
 
 def _clamp(angle: float, limit: float) -> float:

@@ -60,6 +60,8 @@ if TYPE_CHECKING:
 
 JOINTS = ("coxa", "femur", "tibia")
 DEPTH_STEP_M = 0.005
+LIMIT_MARGIN_M = 0.01
+"""The lowest safe point keeps this much of the leg's reach (and joint range) below it."""
 
 
 class AdaptiveGait(Gait):
@@ -184,7 +186,7 @@ class AdaptiveGait(Gait):
         owner = f"swing:{leg}"
         if stance_legs is None:
             stance_legs = [name for name in ctx.odometry.legs if name != leg]
-        start = ctx.odometry.foot(leg)
+        start = self.commanded_foot(ctx, leg)
         foothold = self.reachable_foothold(ctx, leg, start, stance_legs)
         lift = self.swing_top(ctx, leg, start, foothold)
         gait = self.gait
@@ -223,6 +225,17 @@ class AdaptiveGait(Gait):
             if not far:
                 return n + 1
         return 0
+
+    @staticmethod
+    def commanded_foot(ctx: GaitContext, leg: str) -> Vec3:
+        """Where the leg's commanded set points put its foot (odometry frame), which is within
+        reach by construction; the odometry's foot is moved there. (A measured foothold can sit
+        just outside the reach of the commanded trunk pose.)"""
+        ticks = ctx.joints.leg_set_points(leg)
+        if ticks is None:
+            return ctx.odometry.foot(leg)
+        return ctx.odometry.set_foot_from_ticks(leg, (float(ticks[0]), float(ticks[1]),
+                                                      float(ticks[2])))
 
     def reachable_foothold(
         self, ctx: GaitContext, leg: str, start: Vec3, stance_legs: Sequence[str]
@@ -283,14 +296,16 @@ class AdaptiveGait(Gait):
 
     def lowest_reach(self, ctx: GaitContext, leg: str, foothold: Vec3) -> Vec3:
         """The deepest point within ``reach_depth_m`` under ``foothold`` that the leg reaches
-        inside its joint limits, or ``foothold`` itself; raises KinematicsError (naming the
-        leg) when not even that is reachable."""
+        inside its joint limits with ``LIMIT_MARGIN_M`` to spare, or ``foothold`` itself;
+        raises KinematicsError (naming the leg) when not even that is reachable."""
         self._ticks(ctx, leg, foothold)
         depth = self.reach_depth_m
         while depth > 0:
             p = (foothold[0], foothold[1], foothold[2] - depth)
+            margin = (foothold[0], foothold[1], foothold[2] - depth - LIMIT_MARGIN_M)
             try:
                 self._ticks(ctx, leg, p)
+                self._ticks(ctx, leg, margin)  # not right at a limit: the leg must lift again
             except KinematicsError:
                 depth -= DEPTH_STEP_M
                 continue
@@ -320,9 +335,14 @@ class AdaptiveGait(Gait):
             ctx.joints.command_leg(owner, leg, hold)
             foot = outcome.foot
             if sag is not None:
-                struck = ctx.kinematics.leg(leg).foot_from_ticks(self._struck_ticks(step))
-                foot = ctx.odometry.body.to_world(sag(struck))
-                ctx.odometry.set_foot(leg, foot)
+                struck = sag(ctx.kinematics.leg(leg).foot_from_ticks(self._struck_ticks(step)))
+                try:
+                    ctx.kinematics.leg(leg).set_points(struck)
+                except KinematicsError:
+                    pass  # corrected out of reach: keep the foothold as read
+                else:
+                    foot = ctx.odometry.body.to_world(struck)
+                    ctx.odometry.set_foot(leg, foot)
             return replace(outcome, set_points=hold, foot=foot)
         if outcome.end == "bottom":
             ctx.progress.no_ground += 1
