@@ -12,9 +12,11 @@ Scenarios, each for ``--seconds`` of simulated time:
 
 Each line gives the real-time factor over wall time and over this process's CPU time (one
 core; the fairer figure on a shared machine). ``--physics-dt 0.0025`` runs the twin at the
-coarser step the config allows.
+coarser step the config allows. ``--walk GAIT`` instead walks the twin through the whole
+runtime (what ``hexa bench sim --gait GAIT`` does), at ``--physics-dt`` if given.
 
-Usage: ``.venv/bin/python benchmarks/bench_sim.py [--seconds 5] [--physics-dt S] [--profile]``.
+Usage: ``.venv/bin/python benchmarks/bench_sim.py [--seconds 5] [--physics-dt S] [--profile]
+[--walk tripod|adaptive]``.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import pstats
 import time
 
 from hexa import clock
+from hexa.bench import bench_sim
 from hexa.bus import Bus
 from hexa.config.robot import RobotDescription
 from hexa.config.sim import SimConfig
@@ -99,7 +102,14 @@ def main() -> None:
     parser.add_argument("--profile", action="store_true", help="cProfile the stepping run")
     parser.add_argument("--only", choices=("physics", "standing", "stepping", "bus-only"))
     parser.add_argument("--physics-dt", type=float, default=None, help="MuJoCo step [s]")
+    parser.add_argument("--walk", metavar="GAIT", help="walk the twin with GAIT instead")
     args = parser.parse_args()
+    if args.walk:
+        f = bench_sim(args.walk, seconds=args.seconds, physics_dt=args.physics_dt)
+        print(f"walk {args.walk}, physics_dt {args.physics_dt or 'config'}: {f['sim_s']:.1f} s "
+              f"simulated in {f['wall_s']:.2f} s wall ({f['cpu_s']:.2f} s CPU) -> RTF "
+              f"{f['rtf']:.1f}x wall, {f['rtf_cpu']:.1f}x CPU, fell {f['fell']}")
+        return
     sim = SimConfig(physics_dt=args.physics_dt) if args.physics_dt else SimConfig()
     names = [args.only] if args.only else ["physics", "standing", "stepping", "bus-only"]
     print(f"t_con {T_CON * 1e3:.0f} ms, SYNC WRITE of 18 goals + 3 READs per period, "

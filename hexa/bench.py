@@ -256,11 +256,12 @@ def bench_cycle(
 
 def bench_sim(
     gait: str = "adaptive", *, seconds: float = 10.0, t_con_ms: float = 4.0,
-    config: str | Path | None = None,
+    config: str | Path | None = None, physics_dt: float | None = None,
 ) -> dict[str, Any]:
     """Real-time factor of a twin walking run: ``seconds`` of walking (after standing up)
     through the runtime (gait, control loop, bus, loopback, emulator, physics) in virtual
-    time. ``rtf`` divides by wall time, ``rtf_cpu`` by this process's CPU time (one core)."""
+    time. ``rtf`` divides by wall time, ``rtf_cpu`` by this process's CPU time (one core).
+    ``physics_dt`` overrides the config's MuJoCo step (``backend.sim.physics_dt``)."""
     from hexa.config.models import HexaConfig
     from hexa.runtime.runner import run
 
@@ -277,9 +278,11 @@ def bench_sim(
         figures.update(sim_s=sim, wall_s=wall, cpu_s=cpu, rtf=sim / wall, rtf_cpu=sim / cpu,
                        ticks=robot.loop.ticks, fell=bool(robot.backend.fell()))
 
-    overrides = {"gait": {"name": gait, "t_con_ms": t_con_ms}}
+    overrides: dict[str, Any] = {"gait.name": gait, "gait.t_con_ms": t_con_ms}
+    if physics_dt is not None:
+        overrides["backend.sim.physics_dt"] = physics_dt
     run(walk, config if config is not None else HexaConfig(), overrides=overrides)
-    return {"gait": gait, "t_con_ms": t_con_ms, **figures}
+    return {"gait": gait, "t_con_ms": t_con_ms, "physics_dt": physics_dt, **figures}
 
 
 # -- CPU use of an open bus -----------------------------------------------------------------
