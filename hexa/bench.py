@@ -215,7 +215,8 @@ async def control_steps(
 ) -> Latencies:
     """``count`` swing-down steps on ``port`` after setting every servo's return delay to 0:
     one SYNC WRITE of ``written`` set points (moving by a tick each step), then a READ of
-    each of ``femurs``, back to back."""
+    each of ``femurs``, back to back. A step whose READ fails after the bus's retries (the
+    emulator starved on a loaded machine) is counted in ``failures``, not timed."""
     out = Latencies()
     clock = time.perf_counter
     async with Bus(SerialTransport(port, baudrate)) as bus:
@@ -225,8 +226,12 @@ async def control_steps(
             goals = dict.fromkeys(written, 500 + k % 2)
             t0 = clock()
             await bus.sync_write("GOAL_POSITION", goals)
-            for femur in femurs:
-                await bus.read_bytes(femur, PRESENT_POSITION, 2)
+            try:
+                for femur in femurs:
+                    await bus.read_bytes(femur, PRESENT_POSITION, 2)
+            except (BusTimeout, CorruptReply):
+                out.failures += 1
+                continue
             out.samples.append(clock() - t0)
     return out
 
@@ -246,7 +251,7 @@ def bench_cycle(
     return {
         "gait": gait, "count": len(steps.samples), "baudrate": baudrate,
         "servos_written": len(written), "femurs_read": len(femurs),
-        "t_con_us": steps.median_us, "t_con_p99_us": steps.p99_us,
+        "t_con_us": steps.median_us, "t_con_p99_us": steps.p99_us, "failures": steps.failures,
         "wire_floor_us": floor, "ratio": steps.median_us / floor,
     }
 
