@@ -243,15 +243,16 @@ class Bus(BusOperations):
     async def _run_here(self, txn: Transaction) -> StatusPacket | None:
         """The fast path: run ``txn`` in the calling task while the bus is marked busy (so
         others queue behind it) and the guard names this task as the owner. A caller
-        cancelled with an attempt on the wire hands the rest of the transaction to the actor,
-        which finishes it as it would have finished a queued one."""
+        cancelled once its request reached the wire hands the rest of the transaction to the
+        actor, which finishes it (the attempt on the wire, then any retries) as it finishes a
+        queued one whose caller went away."""
         guard = self._guard
         self._busy = True
         guard._owner = asyncio.current_task()
         try:
             return await self._execute(txn, asyncio.get_running_loop())
         except asyncio.CancelledError:
-            if txn.on_wire:
+            if txn.attempts:  # it reached the wire: the actor finishes it
                 self._queue.appendleft(txn)
             raise
         except TransportError as exc:
@@ -339,7 +340,7 @@ class Bus(BusOperations):
     ) -> StatusPacket | None:
         rec = self._rec
         reply_id = txn.reply_id
-        if not txn.on_wire:  # a fresh transaction (else: resuming one a caller left)
+        if not txn.attempts:  # a fresh transaction (else: resuming one a caller left)
             rec.transactions += 1
             txn.t0 = loop.time()
             if reply_id is not None:
