@@ -1,13 +1,25 @@
-"""A submitted transaction with its progress, and the guard that keeps the transport to the
-task holding the bus."""
+"""A submitted transaction with its progress, how one runs on the wire, and the guard that
+keeps the transport to the task holding the bus."""
 
 from __future__ import annotations
 
+import abc
 import asyncio
+import logging
 
 from hexa.bus.retry import RetryPolicy
-from hexa.protocol.packet import StatusPacket
+from hexa.bus.stats import StatsRecorder
+from hexa.bus.timing import Timing, wire_time
+from hexa.errors import BusTimeout, CorruptReply
+from hexa.protocol.packet import PacketParser, StatusPacket
 from hexa.transports.base import Transport
+
+LATE_REPLY_WINDOW = 2.0
+"""A reply later than this many timeouts after its request is taken as lost for good."""
+
+log = logging.getLogger("hexa.bus.actor")
+
+_OK, _TIMEOUT, _CORRUPT = 0, 1, 2
 
 
 class Transaction:
@@ -86,3 +98,164 @@ class TransportGuard:
     def reset_input(self) -> None:
         self._check()
         self.transport.reset_input()
+
+
+class TransactionRunner(abc.ABC):
+    """Runs one transaction on the wire: reset input → write → [skip echo] → parse until the
+    reply or the deadline → retry or resolve. Mixed into :class:`hexa.bus.Bus`, whose task
+    holding the bus (the actor or a caller on the fast path) calls :meth:`_execute`."""
+
+    _transport: Transport
+    _parser: PacketParser
+    _rec: StatsRecorder
+    _late: dict[int, tuple[float, bytes]]
+    _last_error: dict[int, int]
+    _attempt_start: float
+    retry: RetryPolicy
+    timing: Timing
+    echo: bool
+
+    @abc.abstractmethod
+    def timeout_for(self, request_len: int, reply_id: int, reply_params: int) -> float:
+        """The reply timeout of a request (the bus computes it from its settings)."""
+
+    async def _execute(
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop
+    ) -> StatusPacket | None:
+        rec = self._rec
+        reply_id = txn.reply_id
+        if not txn.attempts:  # a fresh transaction (else: resuming one a caller left)
+            rec.transactions += 1
+            txn.t0 = loop.time()
+            if reply_id is not None:
+                txn.timeout_s = (
+                    txn.timeout
+                    if txn.timeout is not None
+                    else self.timeout_for(len(txn.packet), reply_id, txn.reply_params)
+                )
+        retry = txn.retry or self.retry
+        timeout = txn.timeout_s
+        while True:
+            if not txn.on_wire:
+                await self._attempt(txn, loop)
+            outcome, status = await self._receive(txn, loop)
+            txn.on_wire = False
+            attempts = txn.attempts
+            if (outcome != _OK or attempts > 1) and reply_id is not None:
+                # A reply to this or an earlier attempt may still come. A retry of the same
+                # request may take it (same answer); a different request to this servo waits
+                # it out first (_outwait_late_reply).
+                self._late[reply_id] = (self._attempt_start + LATE_REPLY_WINDOW * timeout,
+                                        txn.packet)
+            if outcome == _OK:
+                rec.latency.add(loop.time() - txn.t0)
+                if status is not None:
+                    self._last_error[status.servo_id] = status.code
+                    if status.code:
+                        rec.servo_errors += 1
+                        log.debug("servo %d error %s", status.servo_id, status.error_flags)
+                return status
+            if outcome == _TIMEOUT:
+                if txn.optional:
+                    return None
+                rec.timeouts += 1
+                txn.only_corrupt = False
+            else:
+                rec.corrupt += 1
+            if not retry.should_retry("timeout" if outcome == _TIMEOUT else "corrupt", attempts):
+                break
+            rec.retries += 1
+        rec.failures += 1
+        assert reply_id is not None
+        if txn.only_corrupt:
+            raise CorruptReply(reply_id, txn.attempts)
+        raise BusTimeout(reply_id, timeout, txn.attempts)
+
+    async def _attempt(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
+        """Write one attempt of ``txn`` (after waiting out a late reply it could be taken
+        for) and note what its reply phase needs."""
+        transport = self._transport  # the guard is for others: this task holds the bus
+        packet = txn.packet
+        if self._late and txn.reply_id in self._late:
+            await self._outwait_late_reply(txn, loop)
+        transport.reset_input()
+        self._parser.clear()
+        transport.write(packet)
+        start = self._attempt_start = loop.time()
+        self._rec.bytes_tx += len(packet)
+        txn.attempts += 1
+        txn.on_wire = True
+        txn.echo_left = len(packet) if self.echo else 0
+        txn.bad_length = False
+        txn.corrupt_before = self._parser.corrupt
+        if txn.reply_id is None:
+            txn.deadline = start + wire_time(len(packet), self._transport.baudrate)
+        else:
+            txn.deadline = start + txn.timeout_s
+
+    async def _receive(
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop
+    ) -> tuple[int, StatusPacket | None]:
+        """The reply phase of the attempt on the wire; every step is kept in ``txn``, so a
+        cancellation between two reads loses nothing."""
+        if txn.reply_id is None:
+            await self._wait_wire(txn, loop)
+            return _OK, None
+        read, parser, rec = self._transport.read, self._parser, self._rec
+        deadline = txn.deadline
+        while True:
+            data = await read(deadline)
+            if not data:
+                if loop.time() < deadline:
+                    continue
+                corrupt = txn.bad_length or parser.corrupt != txn.corrupt_before
+                return (_CORRUPT if corrupt else _TIMEOUT), None
+            rec.bytes_rx += len(data)
+            if txn.echo_left:
+                skip = min(txn.echo_left, len(data))
+                txn.echo_left -= skip
+                if skip == len(data):
+                    continue
+                data = data[skip:]
+            for status in parser.feed(data):
+                if status.servo_id != txn.reply_id:
+                    rec.wrong_id += 1
+                elif len(status.params) != txn.reply_params:
+                    txn.bad_length = True
+                else:
+                    return _OK, status
+
+    async def _outwait_late_reply(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
+        """Before a request to a servo whose earlier, different request went unanswered, discard
+        whatever arrives until that request's reply can no longer come: Protocol 1.0 has no
+        sequence numbers, so it would pass for the answer to this one."""
+        assert txn.reply_id is not None
+        until, packet = self._late[txn.reply_id]
+        if loop.time() >= until:
+            del self._late[txn.reply_id]
+            return
+        if packet == txn.packet:
+            return
+        while loop.time() < until:
+            data = await self._transport.read(until)
+            self._rec.bytes_rx += len(data)
+        self._late.pop(txn.reply_id, None)
+
+    async def _wait_wire(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
+        """Let a request with no reply clear the line (and swallow its echo)."""
+        until = txn.deadline
+        if txn.echo_left:
+            deadline = until + self.timing.margin_s
+            while txn.echo_left > 0:
+                data = await self._transport.read(deadline)
+                if not data and loop.time() >= deadline:
+                    break
+                self._rec.bytes_rx += len(data)
+                txn.echo_left -= len(data)
+        delay = until - loop.time()
+        if delay > 0:
+            # on the virtual-time loop, with nothing else due first, move the clock there
+            # without a timer and a loop iteration (what the loop would do, only cheaper)
+            jump = getattr(loop, "jump_to", None)
+            if jump is None or not jump(until):
+                await asyncio.sleep(delay)
