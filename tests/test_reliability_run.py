@@ -72,7 +72,8 @@ def test_transient_faults_are_retried_and_the_walk_goes_on(
     bus = summary["bus"]
     assert isinstance(bus, dict)
     assert code == 0 and summary["reason"] == "done" and summary["fell"] is False
-    assert float(str(summary["walk_time_s"])) >= float(duration)
+    # the walk ends at a step boundary past the limit, measured to within one control tick
+    assert float(str(summary["walk_time_s"])) >= float(duration) - t_con_ms / 1e3
     assert isinstance(summary["distance_m"], float) and summary["distance_m"] > 0.01
     assert bus["retries"] > 0 and bus["failures"] == 0
     assert bus["retries"] == bus["timeouts"] + bus["corrupt"]
