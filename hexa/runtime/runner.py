@@ -99,7 +99,8 @@ async def session(
             await asyncio.shield(robot.torque_off())
         raise
     end = mark(robot)
-    if reason == "done" and robot.backend.fell():
+    fell = robot.backend.fell()  # now, not after standing down: sitting on blocks is no fall
+    if reason == "done" and fell:
         reason = "fell"
     robot.context.publish(RunStopped(time=clock.now(), reason=reason, message=message))
     if not loop_dead:
@@ -110,6 +111,6 @@ async def session(
             if reason != "fault":
                 reason, message = "fault", str(exc)
     summary = summarize(robot, start, end, reason=reason, message=message,
-                        started_at=started_at, wall_start=wall_start)
+                        started_at=started_at, wall_start=wall_start, fell=fell)
     robot.plugins.hook.hexa_run_finished(summary=summary.as_dict())
     return summary

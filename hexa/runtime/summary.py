@@ -77,10 +77,11 @@ class RunSummary:
 
 def summarize(
     robot: Robot, start: WalkMark, end: WalkMark, *, reason: str, message: str = "",
-    started_at: float = 0.0, wall_start: float = 0.0,
+    started_at: float = 0.0, wall_start: float = 0.0, fell: bool | None = None,
 ) -> RunSummary:
     """The summary of a walk from ``start`` to ``end`` of a run begun at loop time
-    ``started_at`` and wall time ``wall_start``."""
+    ``started_at`` and wall time ``wall_start``; ``fell`` as judged when the walk ended (by
+    default: now)."""
     dx, dy = end.x - start.x, end.y - start.y
     c, s = math.cos(start.heading), math.sin(start.heading)
     along = dx * c + dy * s
@@ -90,7 +91,7 @@ def summarize(
     yaw = turned + math.remainder(end.yaw - start.yaw - turned, math.tau)
     stats = robot.bus.stats
     period = robot.loop.median_period_s()
-    fell = robot.backend.fell()
+    fell = robot.backend.fell() if fell is None else fell
     return RunSummary(
         gait=robot.gait.name or robot.config.gait.name,
         backend=robot.backend.kind,
