@@ -29,6 +29,10 @@ def register(subparsers: Any) -> None:
     add_baud_argument(parser)
     parser.add_argument("--no-wire-timing", action="store_true",
                         help="answer at once instead of after return delay and byte times")
+    parser.add_argument("--motion", choices=("dynamic", "kinematic"), default="dynamic",
+                        help="how shafts move without --world: the AX-12A compliance "
+                             "controller and motor model shared with the twin (default), or "
+                             "straight toward the goal at the servo's top speed")
     parser.add_argument("--world", metavar="CONFIG",
                         help="serve the MuJoCo twin of a run config (its robot and "
                              "backend.sim sections; ids come from the robot) in real time")
@@ -41,7 +45,12 @@ def register(subparsers: Any) -> None:
 
 def build_chain(args: argparse.Namespace) -> ServoChain:
     """The servo chain the options describe (the seam for ``--world`` and ``--faults``)."""
-    return ServoChain.kinematic(id_list(args.ids), ax_baud_rate(args.baud))
+    ids, baud = id_list(args.ids), ax_baud_rate(args.baud)
+    if getattr(args, "motion", "dynamic") == "kinematic":
+        return ServoChain.kinematic(ids, baud)
+    from hexa.servo.shaft import dynamic_chain
+
+    return dynamic_chain(ids, baud)
 
 
 def run(args: argparse.Namespace) -> int:
