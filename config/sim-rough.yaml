@@ -32,4 +32,4 @@ calibration:
 
 run:
   distance_m: 2.1            # the end of the mockup ...
-  duration_s: 180.0          # ... or give up after three minutes
+  duration_s: 300.0          # ... or give up after five minutes
