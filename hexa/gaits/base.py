@@ -127,6 +127,11 @@ class Gait(abc.ABC):
     async def run(self, ctx: GaitContext, until: Callable[[], bool]) -> None:
         """Walk group after group until ``until()`` is true before a group starts."""
         self.check_reach(ctx)
+        await self.walk_cycles(ctx, until)
+
+    async def walk_cycles(self, ctx: GaitContext, until: Callable[[], bool]) -> None:
+        """The walking loop of :meth:`run`: every group of the order in turn, then
+        :meth:`after_cycle`, until ``until()`` is true before a group starts."""
         while True:
             for group in self.order:
                 if until():
@@ -134,6 +139,11 @@ class Gait(abc.ABC):
                 await self.step(ctx, group)
             ctx.progress.cycles += 1
             ctx.publish(GaitCycle(time=ctx.now(), cycle=ctx.progress.cycles))
+            self.after_cycle(ctx)
+
+    def after_cycle(self, ctx: GaitContext) -> None:
+        """Called after each complete gait cycle (a seam for progress checks; no-op here)."""
+        return None
 
     async def step(self, ctx: GaitContext, group: Sequence[str]) -> list[SwingOutcome]:
         """Swing ``group``, then level the trunk over the new footholds."""

@@ -121,3 +121,13 @@ class Odometry:
     def stance_centroid_offset(self) -> Vec3:
         """Mean nominal stance foot in the trunk frame (≈ 0 for a symmetric robot)."""
         return centroid(self.stance_trunk.values())
+
+    def trunk_over_feet(self, yaw: float) -> tuple[Plane, float, float]:
+        """The support plane of every foot and where the trunk centre stands over the feet
+        (their centroid less the stance's own centroid offset, turned to ``yaw``): the
+        horizontal part of the equilibrium pose every leveler starts from."""
+        feet = list(self.feet.values())
+        cx, cy, _ = centroid(feet)
+        ox, oy, _ = self.stance_centroid_offset()
+        dx, dy = yaw_rotate((ox, oy), yaw)
+        return fit_plane(feet), cx - dx, cy - dy

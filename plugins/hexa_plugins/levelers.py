@@ -16,7 +16,6 @@ from hexa.events import LevelingDone
 from hexa.gaits import GaitContext, SwingOutcome, move_body
 from hexa.hookspecs import Factory, hookimpl
 from hexa.kinematics import BodyPose
-from hexa.runtime.odometry import centroid, fit_plane, yaw_rotate
 
 OWNER = "leveler"
 
@@ -54,13 +53,8 @@ class EquilibriumLeveler:
 
     def target_pose(self, ctx: GaitContext, yaw_step: float) -> BodyPose:
         """The equilibrium pose over the feet where the odometry has them now."""
-        feet = list(ctx.odometry.feet.values())
-        plane = fit_plane(feet)
         yaw = ctx.odometry.body.yaw + yaw_step
-        cx, cy, _ = centroid(feet)
-        ox, oy, _ = ctx.odometry.stance_centroid_offset()
-        dx, dy = yaw_rotate((ox, oy), yaw)
-        x, y = cx - dx, cy - dy
+        plane, x, y = ctx.odometry.trunk_over_feet(yaw)
         return BodyPose(x, y, plane.z(x, y) + ctx.body_height, 0.0, 0.0, yaw)
 
     async def level(

@@ -32,7 +32,7 @@ from hexa.events import LevelingDone
 from hexa.gaits import GaitContext, SwingOutcome, lerp_pose, move_body
 from hexa.hookspecs import Factory, hookimpl
 from hexa.kinematics import BodyPose
-from hexa.runtime.odometry import centroid, fit_plane, yaw_rotate
+from hexa.runtime.odometry import centroid, fit_plane
 
 OWNER = "leveler"
 FALLBACKS = (0.5, 0.25)
@@ -54,7 +54,8 @@ class SupportPlaneLeveler:
             if key not in self.allowed:
                 raise ConfigError(
                     f"unknown parameter of leveler {self.name!r} "
-                    f"(allowed: {', '.join(sorted(self.allowed))})", field=f"leveler.params.{key}",
+                    f"(allowed: {', '.join(sorted(self.allowed))})",
+                    field=f"plugins.leveler_params.{key}",
                 )
         self.duration_s = _number(params, "duration_s", None, 0.0, 10.0)
         self.follow = _number(params, "follow", 1.0, 0.0, 1.0) or 0.0
@@ -62,13 +63,8 @@ class SupportPlaneLeveler:
 
     def target_pose(self, ctx: GaitContext, yaw_step: float) -> BodyPose:
         """The pose over the footholds where the odometry has them now."""
-        feet = list(ctx.odometry.feet.values())
-        plane = fit_plane(feet)
         yaw = ctx.odometry.body.yaw + yaw_step
-        cx, cy, _ = centroid(feet)
-        ox, oy, _ = ctx.odometry.stance_centroid_offset()
-        dx, dy = yaw_rotate((ox, oy), yaw)
-        x, y = cx - dx, cy - dy
+        plane, x, y = ctx.odometry.trunk_over_feet(yaw)
         c, s = math.cos(yaw), math.sin(yaw)
         slope_fwd = plane.a * c + plane.b * s  # dz/d(forward)
         slope_left = -plane.a * s + plane.b * c  # dz/d(left)
@@ -164,7 +160,9 @@ def _number(
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, int | float) or not low <= value <= high:
-        raise ConfigError(f"must be a number in {low:g}..{high:g}", field=f"leveler.params.{key}")
+        raise ConfigError(
+            f"must be a number in {low:g}..{high:g}", field=f"plugins.leveler_params.{key}"
+        )
     return float(value)
 
 

@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 from hexa.config.robot import RobotDescription
 from hexa.errors import ConfigError, KinematicsError, PluginError
-from hexa.events import FootStrike, GaitCycle, NoGround, PhaseChange
+from hexa.events import FootStrike, NoGround, PhaseChange
 from hexa.gaits import Gait, LegOrder, SwingDown, SwingDownStep, SwingOutcome
 from hexa.gaits.contracts import SwingEnd
 from hexa.gaits.feasibility import check_t_con
@@ -160,20 +160,14 @@ class AdaptiveGait(Gait):
         )
         self.overload_watch = watch
         try:
-            await self._walk(ctx, until)
+            await self.walk_cycles(ctx, until)
         finally:
             task.cancel()
             await asyncio.wait({task})
 
-    async def _walk(self, ctx: GaitContext, until: Callable[[], bool]) -> None:
-        while True:
-            for group in self.order:
-                if until():
-                    return
-                await self.step(ctx, group)
-            ctx.progress.cycles += 1
-            ctx.publish(GaitCycle(time=ctx.now(), cycle=ctx.progress.cycles))
-            self.stall.check(ctx, self)
+    def after_cycle(self, ctx: GaitContext) -> None:
+        """A stalled walk (no progress over the last cycles) raises SafeStop."""
+        self.stall.check(ctx, self)
 
     # -- the swing ----------------------------------------------------------------------------
 
