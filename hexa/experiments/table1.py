@@ -35,7 +35,7 @@ DEFAULTS: dict[str, Any] = {
     # the paper's column order: (t_con ms, t_des s)
     "cells": [[4, 1.0], [48, 1.0], [4, 0.5], [48, 0.5]],
     "track_m": 2.1,
-    "max_time_s": 120.0,
+    "max_time_s": 300.0,  # the adaptive tripod needs ~120-200 s of sim time for the 2.1 m
     "window_s": 5.0,
     "calibrate": {"swings": 3},
     "hexa": {
