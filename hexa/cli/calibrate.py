@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from hexa.errors import ConfigError
+from hexa.cli.common import bounded_number
 
 
 def register(subparsers: Any) -> None:
@@ -51,34 +51,15 @@ def _configured_file(config_path: Path) -> Path | None:
     return config_path.parent / name if isinstance(name, str) else None
 
 
-def _swings(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise ConfigError(f"{text!r} is not a whole number", field="--swings") from None
-    if not 1 <= value <= 100:
-        raise ConfigError(f"{value} must lie in 1..100", field="--swings")
-    return value
-
-
-def _margin(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise ConfigError(f"{text!r} is not a number of ticks", field="--margin") from None
-    if not 0 <= value <= 100:
-        raise ConfigError(f"{value:g} must lie in 0..100", field="--margin")
-    return value
-
-
 def run(args: argparse.Namespace) -> int:
     from hexa.calibration import Calibration, calibrate, legs_argument, write_thresholds
     from hexa.runtime.robot import Robot
     from hexa.runtime.runner import run as run_robot
 
     config_path = Path(args.config)
-    swings = _swings(args.swings)
-    margin = _margin(args.margin)
+    swings = int(bounded_number(args.swings, "--swings", 1, 100, what="a whole number",
+                                whole=True))
+    margin = bounded_number(args.margin, "--margin", 0, 100, what="a number of ticks")
     out = Path(args.out) if args.out else _configured_file(config_path) or Path("calibration.yaml")
     overrides = {"calibration.file": None}
 

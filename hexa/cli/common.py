@@ -48,6 +48,20 @@ def id_ranges(ids: list[int]) -> str:
     return ",".join(parts)
 
 
+def bounded_number(
+    text: str, option: str, low: float, high: float, *, what: str, whole: bool = False
+) -> float:
+    """A number within ``low..high`` (a whole one if ``whole``); :class:`ConfigError` naming
+    ``option`` saying it is not ``what``, or out of range."""
+    try:
+        value = int(text) if whole else float(text)
+    except ValueError:
+        raise ConfigError(f"{text!r} is not {what}", field=option) from None
+    if not low <= value <= high:
+        raise ConfigError(f"{value:g} must lie in {low:g}..{high:g}", field=option)
+    return value
+
+
 def baud_rate(text: str, option: str = "--baud") -> int:
     """A positive baud rate; :class:`ConfigError` naming ``option``."""
     try:
