@@ -1,15 +1,21 @@
 """Serve an emulated servo chain on a pseudo-terminal, for any master that opens a serial port.
 
 A thread waits on the pty master (poll, no busy loop while idle), feeds what the master wrote
-to the chain and writes the replies back with wire timing: each request is taken to end
-``len × 10 / baud`` after it was read, each reply is written once its return delay and its
-own bytes' wire time have passed. The link path is a symlink to the slave device.
+to the chain and writes the replies back with wire timing. The line is modelled as the master's
+UART drives it (:class:`WireLine`): every byte takes ``10 / baud`` seconds, and bytes the master
+writes while the line is still busy with earlier ones (a request queued right behind a SYNC
+WRITE, say) go on the wire after them. A request therefore ends ``len × 10 / baud`` after it
+was read or after the line came free, whichever is later; each reply is written once its
+return delay and its own bytes' wire time have passed. Several instructions read in one go are
+handed to the chain one by one, each as of the instant its own last byte lands. The link path
+is a symlink to the slave device.
 """
 
 from __future__ import annotations
 
 import contextlib
 import errno
+import math
 import os
 import select
 import threading
@@ -27,6 +33,35 @@ _SPIN_S = 0.00015
 _NO_SLAVE_RETRY_S = 0.05
 """Pause before reading again when the master side reports that no slave is open."""
 _CHUNK = 4096
+
+
+class WireLine:
+    """The half-duplex line seen from the servos: one byte after another, ``byte_time_s`` each.
+
+    Times are the caller's clock (seconds). :meth:`request` places bytes that arrived at a
+    given instant after whatever is still on the line; :meth:`reply` places a status packet
+    after its return delay and after anything before it. ``free_at`` is when the line's last
+    scheduled byte has crossed it.
+    """
+
+    __slots__ = ("byte_time_s", "free_at")
+
+    def __init__(self, byte_time_s: float) -> None:
+        self.byte_time_s = byte_time_s
+        self.free_at = -math.inf
+
+    def request(self, n_bytes: int, arrived: float) -> float:
+        """When the last of ``n_bytes`` request bytes, handed over at ``arrived``, has landed."""
+        end = max(arrived, self.free_at) + n_bytes * self.byte_time_s
+        self.free_at = end
+        return end
+
+    def reply(self, request_end: float, delay_s: float, n_bytes: int) -> float:
+        """When the last byte of an ``n_bytes`` reply to the request that ended at
+        ``request_end`` has crossed the line, its servo answering ``delay_s`` after that."""
+        due = max(request_end + delay_s, self.free_at) + n_bytes * self.byte_time_s
+        self.free_at = due
+        return due
 
 
 class PtyEmulator:
@@ -47,6 +82,7 @@ class PtyEmulator:
         self._wake_r = self._wake_w = -1
         self._thread: threading.Thread | None = None
         self._stopping = threading.Event()
+        self._line = WireLine(chain.byte_time_s)
 
     def start(self) -> None:
         """Open the pty, make the link, start serving. Raises :class:`TransportError` naming
@@ -120,22 +156,44 @@ class PtyEmulator:
         self._answer(data)
 
     def _answer(self, data: bytes) -> None:
-        byte_time = self.chain.byte_time_s if self.wire_timing else 0.0
-        request_time = len(data) * byte_time
-        end = time.perf_counter() + request_time
-        with self.lock:
-            replies = self.chain.receive(data, now=time.monotonic() + request_time)
-        line_free = end
-        for reply in replies:
-            if self.wire_timing:
-                line_free = max(end + reply.delay_s, line_free) + len(reply.data) * byte_time
-                _sleep_until(line_free)
-            self._send(reply.data)
+        if not self.wire_timing:
+            with self.lock:
+                replies = self.chain.receive(data, now=time.monotonic())
+            for reply in replies:
+                self._send(reply.data)
+            return
+        arrived = time.perf_counter()
+        to_monotonic = time.monotonic() - arrived
+        line = self._line
+        line.byte_time_s = self.chain.byte_time_s  # follows a baud rate change of the chain
+        for piece in _frames(data) if not len(self.chain.parser) else (data,):
+            end = line.request(len(piece), arrived)
+            with self.lock:
+                replies = self.chain.receive(piece, now=end + to_monotonic)
+            for reply in replies:
+                _sleep_until(line.reply(end, reply.delay_s, len(reply.data)))
+                self._send(reply.data)
 
     def _send(self, data: bytes) -> None:
         # OSError (full buffer included): nobody drains the line; the bytes are lost
         with contextlib.suppress(OSError):
             os.write(self._master, data)
+
+
+def _frames(data: bytes) -> list[bytes]:
+    """``data`` cut after each whole instruction packet it starts with (header, id, length),
+    the rest kept as one last piece; checksums are the chain's business."""
+    pieces: list[bytes] = []
+    start, n = 0, len(data)
+    while n - start >= 4 and data[start] == 0xFF == data[start + 1] != data[start + 2]:
+        end = start + data[start + 3] + 4
+        if data[start + 3] < 2 or end > n:
+            break
+        pieces.append(data[start:end])
+        start = end
+    if start < n:
+        pieces.append(data[start:])
+    return pieces
 
 
 def _sleep_until(target: float) -> None:
