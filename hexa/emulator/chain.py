@@ -51,7 +51,7 @@ class _Index:
     """Who listens on the line, by id, and which shafts move them: rebuilt whenever a
     servo's id, baud rate or shaft changes (:class:`~hexa.emulator.servo.Identity`)."""
 
-    __slots__ = ("by_id", "epoch", "listening", "shafts")
+    __slots__ = ("advancers", "by_id", "epoch", "listening", "refreshers", "shafts")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
@@ -64,6 +64,9 @@ class _Index:
             if servo.shaft is not None:
                 shafts.setdefault(id(servo.shaft), servo.shaft)
         self.shafts = list(shafts.values())
+        self.refreshers = [shaft.refresh for shaft in self.shafts]
+        self.advancers = [getattr(shaft, "advance", shaft.refresh) for shaft in self.shafts]
+        """Before a SYNC WRITE (no reply): a model's lighter ``advance`` where it has one."""
 
 
 class ServoChain:
@@ -139,15 +142,17 @@ class ServoChain:
         replies: list[Reply] = []
         for frame in self.parser.feed(data, now):
             index = self._current_index()
-            for shaft in index.shafts:
-                shaft.refresh(now)
             if frame.servo_id != BROADCAST_ID:
                 targets = index.by_id.get(frame.servo_id, ())
             elif frame.valid and frame.instruction == Instruction.SYNC_WRITE:
+                for advance in index.advancers:
+                    advance(now)
                 self._sync_write(index, frame.params, now)
                 continue
             else:
                 targets = index.listening
+            for refresh in index.refreshers:
+                refresh(now)
             for servo in targets:
                 servo_id = servo.id
                 status = servo.handle(frame, now)
@@ -169,7 +174,9 @@ class ServoChain:
     @staticmethod
     def _sync_write(index: _Index, params: bytes, now: float) -> None:
         """Hand each listening servo its slice of a SYNC WRITE (the first slice with its id),
-        in chain order, as :meth:`EmulatedServo.handle` would."""
+        in chain order, as :meth:`EmulatedServo.handle` would: every slice is checked and
+        stored, then each shaft hears of all its servos that took one at once
+        (``on_sync_write`` where the model has it), then every listener's alarms are judged."""
         if len(params) < 2:
             return
         address, length = params[0], params[1]
@@ -178,8 +185,27 @@ class ServoChain:
         slices: dict[int, bytes] = {}
         for start in range(2, len(params), length + 1):
             slices.setdefault(params[start], params[start + 1 : start + 1 + length])
+        taken: dict[int, list[EmulatedServo]] = {}
+        shafts: dict[int, ShaftModel] = {}
         for servo in index.listening:
-            servo.take_sync_write(address, slices.get(servo.id), now)
+            data = slices.get(servo.id)
+            if data is not None and servo.store_sync_write(address, data):
+                shaft = servo.shaft
+                if shaft is not None:
+                    key = id(shaft)
+                    if key not in shafts:
+                        shafts[key], taken[key] = shaft, []
+                    taken[key].append(servo)
+        for key, servos in taken.items():
+            shaft = shafts[key]
+            batch = getattr(shaft, "on_sync_write", None)
+            if batch is not None:
+                batch(servos, address, length, now)
+            else:
+                for servo in servos:
+                    shaft.on_write(servo, address, length, now)
+        for servo in index.listening:
+            servo.check_alarms()
 
 
 def parse_ids(spec: str, *, low: int = 0, high: int = 253) -> list[int]:

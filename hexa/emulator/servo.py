@@ -24,6 +24,8 @@ _TEMP_LIMIT, _MIN_VOLTS, _MAX_VOLTS, _SHUTDOWN = 11, 12, 13, 18
 _GOAL, _VOLTS, _TEMP, _LOCK = 30, 42, 43, 47
 _CACHED = frozenset((_ID, _BAUD, _DELAY, _LEVEL))
 """Addresses whose values the servo keeps as attributes (read on every frame)."""
+_ALARM_INPUTS = (range(_TEMP_LIMIT, _SHUTDOWN + 1), range(_VOLTS, _TEMP + 1))
+"""Limits, Alarm Shutdown and Present Voltage/Temperature: what the error state is judged on."""
 HARDWARE_ERRORS = ErrorFlag.INPUT_VOLTAGE | ErrorFlag.OVERHEATING | ErrorFlag.OVERLOAD
 """Error bits that describe the servo's state (as opposed to the last instruction)."""
 _WHEEL_SPEED_MAX = 2047
@@ -77,6 +79,8 @@ class EmulatedServo:
         self._pending: tuple[int, bytes] | None = None
         self._alarm = 0
         self._shutdown_seen = 0
+        self._alarm_stale = True
+        """Something the error state depends on may have changed since the last check."""
         self._power_up(servo_id, position)
 
     # -- memory -----------------------------------------------------------------------------
@@ -95,6 +99,7 @@ class EmulatedServo:
         """
         address, size = self._layout[name]
         self.memory[address : address + size] = value.to_bytes(size, "little")
+        self._alarm_stale = True
         if address in _CACHED:
             self._sync_cache()
 
@@ -142,7 +147,13 @@ class EmulatedServo:
         as the shaft model sees them. A bit newly raised that the Shutdown mask selects sets
         Torque Limit to 0; the master restores output by writing a nonzero Torque Limit."""
         self._alarm = bits & HARDWARE_ERRORS
+        self._alarm_stale = True
         self._check_shutdown()
+
+    def note_state_change(self) -> None:
+        """A shaft model wrote Present Voltage or Present Temperature straight into
+        :attr:`memory`: judge the error state again at the next check."""
+        self._alarm_stale = True
 
     def error_state(self) -> int:
         """Hardware error bits now: those the shaft reported, plus voltage and temperature
@@ -155,7 +166,16 @@ class EmulatedServo:
             bits |= ErrorFlag.OVERHEATING
         return int(bits)
 
+    def check_alarms(self) -> None:
+        """Apply the Alarm Shutdown mask to the error state, as after every instruction: a
+        newly raised bit it selects sets Torque Limit to 0. Nothing to do (and no cost) when
+        none of its inputs changed since the last check."""
+        self._check_shutdown()
+
     def _check_shutdown(self) -> None:
+        if not self._alarm_stale:
+            return
+        self._alarm_stale = False
         bits = self.error_state()
         if bits == self._shutdown_seen:
             return
@@ -263,6 +283,20 @@ class EmulatedServo:
             self._apply(address, data, now)
         self._check_shutdown()
 
+    def store_sync_write(self, address: int, data: bytes) -> bool:
+        """The memory half of :meth:`take_sync_write`: check this servo's slice and store it,
+        without telling the shaft; True when stored. The chain then notifies the shafts of
+        every servo that took the packet at once and calls :meth:`check_alarms` on each."""
+        if address == _GOAL and len(data) in (2, 4):  # set points: the usual SYNC WRITE
+            if self._check_goal(data):
+                return False
+            self.memory[_GOAL : _GOAL + len(data)] = data
+            return True
+        if self._check_write(address, data):
+            return False
+        self._store(address, data)
+        return True
+
     def _factory_reset(self, now: float) -> int:
         if self.get("LOCK"):
             return ErrorFlag.RANGE
@@ -336,11 +370,17 @@ class EmulatedServo:
             return ErrorFlag.ANGLE_LIMIT
         return 0
 
-    def _apply(self, address: int, data: bytes, now: float) -> None:
+    def _store(self, address: int, data: bytes) -> None:
         end = address + len(data)
         self.memory[address:end] = data
         if address <= _LEVEL and end > _ID:
             self._sync_cache()
+        for inputs in _ALARM_INPUTS:
+            if address < inputs.stop and inputs.start < end:
+                self._alarm_stale = True
+
+    def _apply(self, address: int, data: bytes, now: float) -> None:
+        self._store(address, data)
         if self._shaft is not None:
             self._shaft.on_write(self, address, len(data), now)
 

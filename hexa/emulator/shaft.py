@@ -47,7 +47,14 @@ _STATUS = struct.Struct("<HHH")
 
 
 class ShaftModel(Protocol):
-    """Moves the shafts of the servos attached to it. Times are monotonic seconds."""
+    """Moves the shafts of the servos attached to it. Times are monotonic seconds.
+
+    Two optional methods make a model cheaper to drive; the chain uses them when present:
+    ``advance(now)`` is called instead of ``refresh`` before a SYNC WRITE (no servo answers
+    it, so only what the servos' error state depends on — temperature, alarms — has to be
+    current), and ``on_sync_write(servos, address, length, now)`` instead of one
+    ``on_write`` per servo that took the packet.
+    """
 
     def refresh(self, now: float) -> None:
         """Bring Present Position/Speed/Load, Moving (and temperature, alarm state) of every

@@ -24,6 +24,7 @@ punch) / (limit − punch)``: proportional to the load, the effect contact detec
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -181,6 +182,31 @@ class AX12Bank:
         self._profiled = bool(self._capped)
         if not self._profiled:
             np.copyto(self.setpoint, self.goal)
+
+    def load_goals(
+        self, rows: Sequence[int], goals: Sequence[int], speeds: Sequence[int]
+    ) -> bool:
+        """What :meth:`on_write` of Goal Position does, for several servos at once: ``goals``
+        and ``speeds`` are the Goal Position and Moving Speed words now in rows ``rows``.
+
+        Applies only when no servo is in wheel mode or has a new Moving Speed (then no
+        speed cap, and so no set-point profiling, changes on the way); returns False with
+        nothing changed otherwise, for the caller to load servo by servo."""
+        words, wheel = self._motion_words, self.wheel
+        for i, speed in zip(rows, speeds, strict=True):
+            word = words[i]
+            if word is None or word[1] != speed or wheel[i]:
+                return False
+        goal, limits = self.goal, self._limits
+        for i, g, speed in zip(rows, goals, speeds, strict=True):
+            word = words[i]
+            if word is not None and word[0] != g:
+                words[i] = (g, speed)
+                low, high = limits[i]
+                goal[i] = min(max(g, low), high)
+        if not self._profiled:
+            np.copyto(self.setpoint, self.goal)
+        return True
 
     def on_write(self, i: int, memory: Buffer, address: int, length: int) -> bool:
         """Update servo ``i`` after registers ``address..+length`` changed; return True when

@@ -8,7 +8,7 @@ the servo is memory and protocol, these move its shaft with the AX-12A law.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -23,29 +23,76 @@ if TYPE_CHECKING:
 
 STATUS_START, STATUS_END, MOVING_ADDRESS = 36, 44, 46
 """Present Position .. Present Temperature are bytes 36–43; Moving is byte 46."""
+TEMPERATURE_ADDRESS = 43
+GOAL_ADDRESS = 30
+"""Goal Position (2 bytes), followed by Moving Speed (2 bytes)."""
 HEAT_EVERY = 10
 """Steps between thermal updates (the winding's time constant is tens of seconds)."""
 
 
 class StatusPublisher:
     """Copies a bank's measured registers into the servos' memory and raises the
-    Overheating alarm (which, through the Shutdown mask, zeroes Torque Limit)."""
+    Overheating alarm (which, through the Shutdown mask, zeroes Torque Limit).
+
+    :meth:`publish` writes every present register; :meth:`publish_state` only what the
+    servos' error state is judged on (Present Temperature) — enough before a SYNC WRITE,
+    whose servos answer nothing, so a model may leave the rest until a servo is asked.
+    """
 
     def __init__(self, servos: Sequence[EmulatedServo], bank: AX12Bank) -> None:
         self.servos = list(servos)
         self.bank = bank
-        self._hot = np.zeros(len(self.servos), dtype=bool)
-        self._hot_now = np.zeros(len(self.servos), dtype=bool)
+        n = len(self.servos)
+        self._hot = np.zeros(n, dtype=bool)
+        self._hot_now = np.zeros(n, dtype=bool)
+        self._state = bytes(2 * n)
+        """Present Voltage and Temperature bytes last written, two per servo."""
+        self._temperature = np.zeros(n)
+        self._temperature_bytes = np.zeros(n, dtype=np.uint8)
 
     def publish(self, position: F64, speed: F64) -> None:
         """Write Present Position/Speed/Load/Voltage/Temperature and Moving of every servo."""
-        rows = self.bank.status_block(position, speed).tobytes()
+        block = self.bank.status_block(position, speed)
+        rows = block.tobytes()
         moving = self.bank.moving(speed).tolist()
         width = STATUS_END - STATUS_START
         for i, servo in enumerate(self.servos):
             memory = servo.memory
             memory[STATUS_START:STATUS_END] = rows[i * width : (i + 1) * width]
             memory[MOVING_ADDRESS] = moving[i]
+        self._note_state(block[:, 6:8].tobytes())
+        self._check_hot()
+
+    def publish_state(self) -> None:
+        """Write only Present Temperature (what the error state needs); raise or clear the
+        Overheating alarm."""
+        bank = self.bank
+        t = self._temperature
+        np.rint(bank.temperature, out=t)
+        np.maximum(t, 0.0, out=t)
+        np.minimum(t, 255.0, out=t)
+        temps = self._temperature_bytes
+        temps[:] = t
+        state = bytearray(self._state)
+        state[1::2] = temps.tobytes()
+        if state != self._state:
+            for i in self._changed(bytes(state)):
+                self.servos[i].memory[TEMPERATURE_ADDRESS] = state[2 * i + 1]
+            self._note_state(bytes(state))
+        self._check_hot()
+
+    def _changed(self, state: bytes) -> list[int]:
+        old = self._state
+        return [i for i in range(len(self.servos))
+                if state[2 * i : 2 * i + 2] != old[2 * i : 2 * i + 2]]
+
+    def _note_state(self, state: bytes) -> None:
+        if state != self._state:
+            for i in self._changed(state):
+                self.servos[i].note_state_change()
+            self._state = state
+
+    def _check_hot(self) -> None:
         hot = np.greater(self.bank.temperature, self.bank.temp_limit, out=self._hot_now)
         if hot.tobytes() != self._hot.tobytes():
             for i in np.flatnonzero(hot != self._hot).tolist():
@@ -53,6 +100,27 @@ class StatusPublisher:
                 servo.set_alarm(ErrorFlag.OVERHEATING if hot[i] else 0)
                 self.bank.load(i, servo.memory)
             self._hot = hot.copy()
+
+
+def load_goals(
+    bank: AX12Bank, index: Mapping[int, int], servos: Sequence[EmulatedServo]
+) -> bool:
+    """Hand the Goal Position (and Moving Speed) words just written to ``servos`` to ``bank``
+    in one call (``index``: ``id(servo)`` → bank row; other servos are not the bank's).
+    False, with nothing changed, when the batch does not apply (see
+    :meth:`AX12Bank.load_goals`): then each servo goes through ``on_write``."""
+    rows: list[int] = []
+    goals: list[int] = []
+    speeds: list[int] = []
+    for servo in servos:
+        i = index.get(id(servo))
+        if i is None:
+            continue
+        memory = servo.memory
+        rows.append(i)
+        goals.append(memory[GOAL_ADDRESS] | memory[GOAL_ADDRESS + 1] << 8)
+        speeds.append(memory[GOAL_ADDRESS + 2] | memory[GOAL_ADDRESS + 3] << 8)
+    return bank.load_goals(rows, goals, speeds)
 
 
 class DynamicShaft:
@@ -113,6 +181,18 @@ class DynamicShaft:
         if self.bank.on_write(i, servo.memory, address, length):
             self.bank.hold(i, self.position[i])
             self._update_damping()
+
+    def on_sync_write(
+        self, servos: Sequence[EmulatedServo], address: int, length: int, now: float
+    ) -> None:
+        """:meth:`on_write` of every servo that took one SYNC WRITE, set points in one call."""
+        self.refresh(now)
+        if address == GOAL_ADDRESS and length in (2, 4) and load_goals(
+            self.bank, self._index, servos
+        ):
+            return
+        for servo in servos:
+            self.on_write(servo, address, length, now)
 
     def _integrate(self, steps: int) -> None:
         bank, dt, inertia = self.bank, self.dt, self.inertia

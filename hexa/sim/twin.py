@@ -2,9 +2,11 @@
 
 :class:`TwinShaft` is the emulator's ``ShaftModel`` over a :class:`~hexa.sim.world.World`:
 ``refresh(now)`` advances the physics to ``now`` and copies the measured registers into the
-servos; ``on_write`` hands changed registers to the servo bank. :class:`Twin` assembles World,
-servos and chain, stands the robot in its stance (torque on, settled), and offers a loopback
-transport plus the ``advance`` callback for :class:`~hexa.sim.virtual_time.VirtualTimeLoop`::
+servos (``advance(now)``, before a SYNC WRITE, leaves them for later: nobody reads them then);
+``on_write`` / ``on_sync_write`` hand changed registers to the servo bank. :class:`Twin`
+assembles World, servos and chain, stands the robot in its stance (torque on, settled), and
+offers a loopback transport plus the ``advance`` callback for
+:class:`~hexa.sim.virtual_time.VirtualTimeLoop`::
 
     twin = Twin(robot, sim)
     async def main():
@@ -14,12 +16,14 @@ transport plus the ``advance`` callback for :class:`~hexa.sim.virtual_time.Virtu
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from hexa.config.robot import RobotDescription
 from hexa.config.sim import SimConfig
 from hexa.emulator.chain import ServoChain
 from hexa.emulator.servo import EmulatedServo
 from hexa.protocol.control_table import register_from_baud
-from hexa.servo.shaft import StatusPublisher
+from hexa.servo.shaft import GOAL_ADDRESS, StatusPublisher, load_goals
 from hexa.sim.terrain import Terrain
 from hexa.sim.world import World
 from hexa.transports.loopback import LoopbackTransport
@@ -35,7 +39,7 @@ class TwinShaft:
         self.servos = servos
         self._index = {id(s): i for i, s in enumerate(servos)}
         self._publisher = StatusPublisher(servos, world.bank)
-        self._published = -1
+        self._published = self._judged = -1
         for i, servo in enumerate(servos):
             servo.shaft = self
             world.bank.load(i, servo.memory)
@@ -47,13 +51,23 @@ class TwinShaft:
         """Copy present position/speed/load/temperature and Moving into the servos."""
         world = self.world
         self._publisher.publish(world.positions(), world.speeds())
-        self._published = world.steps
+        self._published = self._judged = world.steps
 
     def refresh(self, now: float) -> None:
         world = self.world
         world.advance_to(now)
         if world.steps != self._published:
             self.publish()
+
+    def advance(self, now: float) -> None:
+        """Step to ``now`` for a SYNC WRITE: only the error state's inputs (temperature,
+        Overheating) are brought up to date; the present registers wait for the next
+        :meth:`refresh`, i.e. until a servo is asked something."""
+        world = self.world
+        world.advance_to(now)
+        if world.steps != self._judged:
+            self._publisher.publish_state()
+            self._judged = world.steps
 
     def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
         i = self._index.get(id(servo))
@@ -63,6 +77,18 @@ class TwinShaft:
         if bank.on_write(i, servo.memory, address, length):
             bank.hold(i, float(self.world.positions()[i]))
             self.world.update_damping()
+
+    def on_sync_write(
+        self, servos: Sequence[EmulatedServo], address: int, length: int, now: float
+    ) -> None:
+        """:meth:`on_write` of every servo that took one SYNC WRITE; a set-point write is
+        loaded into the bank in one call (:meth:`AX12Bank.load_goals`)."""
+        if address == GOAL_ADDRESS and length in (2, 4) and load_goals(
+            self.world.bank, self._index, servos
+        ):
+            return
+        for servo in servos:
+            self.on_write(servo, address, length, now)
 
 
 class Twin:
