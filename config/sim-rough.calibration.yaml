@@ -1,4 +1,5 @@
-# Contact thresholds from `hexa calibrate`: eps = median free-swing error + 3 ticks.
+# Contact thresholds from `hexa calibrate --margin 4`: eps = median free-swing error + 4 ticks
+# (physics_dt 2.5 ms; the free-air peak in the rig test is 3.35 ticks, so the paper's + 3 = 3.5 is too low).
 # Valid for the setup below only; reference it as calibration.file in a config.
 epsilon_ticks:
   lf: 4.5
@@ -18,31 +19,31 @@ setup:
 legs:
   lf:
     epsilon_ticks: 4.5
-    median_ticks: 0.39399994812868044
-    max_ticks: 2.6010258024963377
-    samples: 258
+    median_ticks: 0.48198531484104024
+    max_ticks: 2.1464636726481103
+    samples: 267
   lm:
     epsilon_ticks: 4.5
-    median_ticks: 0.370259260719763
-    max_ticks: 2.6010258024963377
-    samples: 258
+    median_ticks: 0.47398359976591564
+    max_ticks: 2.1464636726481103
+    samples: 267
   lr:
     epsilon_ticks: 4.5
-    median_ticks: 0.38927870090441274
-    max_ticks: 2.6010258024963377
-    samples: 258
+    median_ticks: 0.4669501557583544
+    max_ticks: 2.1464636726481103
+    samples: 267
   rf:
     epsilon_ticks: 4.5
-    median_ticks: 0.38508260432243446
-    max_ticks: 2.6010258024959967
-    samples: 258
+    median_ticks: 0.4864607564894641
+    max_ticks: 2.1464636726481956
+    samples: 267
   rm:
     epsilon_ticks: 4.5
-    median_ticks: 0.3702592607200188
-    max_ticks: 2.6010258024959967
-    samples: 258
+    median_ticks: 0.46801553391190964
+    max_ticks: 2.1464636726481956
+    samples: 267
   rr:
     epsilon_ticks: 4.5
-    median_ticks: 0.3939999481287373
-    max_ticks: 2.6010258024959967
-    samples: 258
+    median_ticks: 0.48198531484092655
+    max_ticks: 2.1464636726481956
+    samples: 267

@@ -70,7 +70,7 @@ class SimConfig(_Model):
 
     terrain: TerrainConfig = TerrainConfig()
     seed: int = Field(0, ge=0, description="seeds the terrain generator (and any noise)")
-    physics_dt: float = Field(0.00125, gt=0, le=0.005, description="MuJoCo time step [s]")
+    physics_dt: float = Field(0.0025, gt=0, le=0.005, description="MuJoCo time step [s]")
     imu_rate_hz: float = Field(400.0, gt=0, le=2000, description="IMU sampling rate [Hz]")
     imu_buffer: int = Field(8192, ge=16, description="IMU samples kept until drained")
     settle_s: float = Field(0.3, ge=0, le=10, description="settling time in stance at start")

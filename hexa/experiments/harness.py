@@ -8,8 +8,9 @@ An experiment is a module with:
 - ``plot(doc, out_dir) -> list[Path]``: PNGs drawn from the written JSON alone.
 
 The JSON holds ``experiment``, ``config``, ``seed`` and the ``runs`` (label and seed of each)
-beside the reduced figures, so ``hexa experiment --rerun DIR/NAME.json`` repeats it exactly, and
-nothing in it depends on which executor ran it or how fast.
+beside the reduced figures, so ``hexa experiment --rerun DIR/NAME.json`` repeats it exactly (at
+the same default physics step, recorded as ``physics_dt_s``), and nothing in it depends on which
+executor ran it or how fast.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from hexa import __version__
+from hexa.config.sim import SimConfig
 from hexa.errors import ConfigError
 from hexa.experiments.runner import Executor, InlineExecutor, Progress
 
@@ -84,6 +86,8 @@ def run_experiment(
     doc: dict[str, Any] = {
         "experiment": name,
         "hexa_version": __version__,
+        # the twin's default MuJoCo step when this ran (results depend on it; not in `config`)
+        "physics_dt_s": SimConfig().physics_dt,
         "seed": seed,
         "config": config,
         "runs": [{"label": s.label, "seed": s.seed} for s in specs],
