@@ -73,6 +73,7 @@ class Bus(BusOperations, TransactionRunner):
         self._late: dict[int, tuple[float, bytes]] = {}
         """servo id -> (until when a late reply may still come, the request it answers)"""
         self._attempt_start = 0.0
+        self._queued_until = 0.0
         self._rec = StatsRecorder()
         self._wakeup: asyncio.Future[None] | None = None
         self._task: asyncio.Task[None] | None = None
@@ -182,6 +183,9 @@ class Bus(BusOperations, TransactionRunner):
             _OWNED.discard(self._transport)
             if self.manage_transport and task is not None and not self._transport_closed:
                 self._transport_closed = True
+                delay = self._queued_until - asyncio.get_running_loop().time()
+                if delay > 0:  # a reply-less request still queued: let it reach the wire
+                    await asyncio.sleep(delay)
                 await self._transport.close()
 
     async def __aenter__(self) -> Bus:

@@ -103,7 +103,16 @@ class TransportGuard:
 class TransactionRunner(abc.ABC):
     """Runs one transaction on the wire: reset input → write → [skip echo] → parse until the
     reply or the deadline → retry or resolve. Mixed into :class:`hexa.bus.Bus`, whose task
-    holding the bus (the actor or a caller on the fast path) calls :meth:`_execute`."""
+    holding the bus (the actor or a caller on the fast path) calls :meth:`_execute`.
+
+    A request that gets no reply (SYNC WRITE, broadcast) is normally waited out: the
+    transaction ends when its bytes have crossed the line. On a transport that queues writes
+    like a UART (``queues_writes``, and no echo to swallow) it ends as soon as it is written:
+    no servo answers it, so the next request can follow it at once — the UART sends it after
+    the queued bytes — and that request's reply deadline counts from when the queued bytes are
+    out (``_queued_until``). Only one reply-less request waits in the queue at a time: the
+    next one first lets it clear the line, so a caller writing in a loop still yields.
+    """
 
     _transport: Transport
     _parser: PacketParser
@@ -111,6 +120,8 @@ class TransactionRunner(abc.ABC):
     _late: dict[int, tuple[float, bytes]]
     _last_error: dict[int, int]
     _attempt_start: float
+    _queued_until: float
+    """When the reply-less request last written (and left queued) is out on the wire."""
     retry: RetryPolicy
     timing: Timing
     echo: bool
@@ -178,10 +189,16 @@ class TransactionRunner(abc.ABC):
         packet = txn.packet
         if self._late and txn.reply_id in self._late:
             await self._outwait_late_reply(txn, loop)
+        queued = self._queued_until
+        if txn.reply_id is None and queued > loop.time():
+            await asyncio.sleep(queued - loop.time())  # one reply-less request queued at most
         transport.reset_input()
         self._parser.clear()
         transport.write(packet)
-        start = self._attempt_start = loop.time()
+        start = loop.time()
+        if queued > start:  # it goes on the wire once the queued bytes are out
+            start = queued
+        self._attempt_start = start
         self._rec.bytes_tx += len(packet)
         txn.attempts += 1
         txn.on_wire = True
@@ -199,7 +216,10 @@ class TransactionRunner(abc.ABC):
         """The reply phase of the attempt on the wire; every step is kept in ``txn``, so a
         cancellation between two reads loses nothing."""
         if txn.reply_id is None:
-            await self._wait_wire(txn, loop)
+            if self._transport.queues_writes and not self.echo:
+                self._queued_until = txn.deadline  # nothing answers it: leave it queued
+            else:
+                await self._wait_wire(txn, loop)
             return _OK, None
         read, parser, rec = self._transport.read, self._parser, self._rec
         deadline = txn.deadline

@@ -22,6 +22,11 @@ class Transport(abc.ABC):
     baudrate: int
     echo: bool = False
     """True when the adapter echoes every request back before the reply."""
+    queues_writes: bool = False
+    """True when written bytes queue and go on the wire one after another, as a UART's
+    transmit buffer sends them: a request written while an earlier one is still being sent
+    follows it on the wire. The bus then need not wait out a request that gets no reply
+    before writing the next one (see :class:`hexa.bus.transaction.TransactionRunner`)."""
 
     @abc.abstractmethod
     async def open(self) -> None:

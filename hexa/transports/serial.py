@@ -93,6 +93,8 @@ class SerialTransport(Transport):
     adds to its timeouts.
     """
 
+    queues_writes = True  # the UART (or the pty) sends queued bytes in order
+
     def __init__(
         self,
         port: str,
