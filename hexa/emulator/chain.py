@@ -9,15 +9,18 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 from hexa.emulator.framing import Frame, InstructionParser
+from hexa.emulator.registers import RegisterFile, StoredGoals
 from hexa.emulator.servo import EmulatedServo, Identity
 from hexa.emulator.shaft import KinematicShaft, ShaftModel
 from hexa.protocol.control_table import register_from_baud
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import BROADCAST_ID
 
+GOAL_ADDRESS = 30
+"""Goal Position; a SYNC WRITE of it (2 bytes) or of it and Moving Speed (4) is the usual."""
 BITS_PER_BYTE = 10
 """8N1: start bit, eight data bits, stop bit."""
 BAUD_TOLERANCE = 0.03
@@ -51,7 +54,8 @@ class _Index:
     """Who listens on the line, by id, and which shafts move them: rebuilt whenever a
     servo's id, baud rate or shaft changes (:class:`~hexa.emulator.servo.Identity`)."""
 
-    __slots__ = ("advancers", "by_id", "epoch", "listening", "refreshers", "shafts")
+    __slots__ = ("advancers", "by_id", "epoch", "file", "file_shaft", "listening", "refreshers",
+                 "row_of_id", "shafts")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
@@ -67,6 +71,23 @@ class _Index:
         self.refreshers = [shaft.refresh for shaft in self.shafts]
         self.advancers = [getattr(shaft, "advance", shaft.refresh) for shaft in self.shafts]
         """Before a SYNC WRITE (no reply): a model's lighter ``advance`` where it has one."""
+        self.file: RegisterFile | None = None
+        """The register file holding every listener's memory, when there is one and the
+        listeners' ids are distinct: SYNC WRITEs of set points then take the vectorised path."""
+        self.row_of_id = [-1] * 256
+        self.file_shaft: Any = None
+        """The one shaft of every servo in :attr:`file`, if it takes rows at once."""
+        files = {id(s.registers) for s in self.listening}
+        ids = {s.id for s in self.listening}
+        first = self.listening[0].registers if self.listening else None
+        if first is not None and len(files) == 1 and len(ids) == len(self.listening):
+            self.file = first
+            for servo in self.listening:
+                self.row_of_id[servo.id] = servo.row
+            owners = {id(s.shaft) for s in first.servos}
+            shaft = first.servos[0].shaft
+            if len(owners) == 1 and hasattr(shaft, "on_sync_write_rows"):
+                self.file_shaft = shaft
 
 
 class ServoChain:
@@ -182,30 +203,60 @@ class ServoChain:
         address, length = params[0], params[1]
         if length == 0 or (len(params) - 2) % (length + 1):
             return
+        if index.file is not None and address == GOAL_ADDRESS and length in (2, 4):
+            stored = index.file.store_goals(params, length, index.row_of_id)
+            if stored is not None:
+                ServoChain._took_goals(index, index.file, stored, length, now)
+                return
         slices: dict[int, bytes] = {}
         for start in range(2, len(params), length + 1):
             slices.setdefault(params[start], params[start + 1 : start + 1 + length])
-        taken: dict[int, list[EmulatedServo]] = {}
-        shafts: dict[int, ShaftModel] = {}
+        taken: list[EmulatedServo] = []
         for servo in index.listening:
             data = slices.get(servo.id)
             if data is not None and servo.store_sync_write(address, data):
-                shaft = servo.shaft
-                if shaft is not None:
-                    key = id(shaft)
-                    if key not in shafts:
-                        shafts[key], taken[key] = shaft, []
-                    taken[key].append(servo)
-        for key, servos in taken.items():
+                taken.append(servo)
+        ServoChain._notify(taken, address, length, now)
+        for servo in index.listening:
+            servo.check_alarms()
+
+    @staticmethod
+    def _took_goals(
+        index: _Index, file: RegisterFile, stored: StoredGoals, length: int, now: float
+    ) -> None:
+        """The rest of a SYNC WRITE of set points that a register file stored: tell the shaft
+        (all rows at once when it takes them), then judge every listener's alarms."""
+        rows = stored[0]
+        if rows:
+            if index.file_shaft is not None:
+                index.file_shaft.on_sync_write_rows(stored, GOAL_ADDRESS, length, now)
+            else:
+                servos = [file.servos[r] for r in sorted(rows)]
+                ServoChain._notify(servos, GOAL_ADDRESS, length, now)
+        for servo in index.listening:
+            servo.check_alarms()
+
+    @staticmethod
+    def _notify(servos: list[EmulatedServo], address: int, length: int, now: float) -> None:
+        """Tell each shaft of the ``servos`` that took a SYNC WRITE, all of its servos at once
+        where the model takes them (``on_sync_write``)."""
+        taken: dict[int, list[EmulatedServo]] = {}
+        shafts: dict[int, ShaftModel] = {}
+        for servo in servos:
+            shaft = servo.shaft
+            if shaft is not None:
+                key = id(shaft)
+                if key not in shafts:
+                    shafts[key], taken[key] = shaft, []
+                taken[key].append(servo)
+        for key, group in taken.items():
             shaft = shafts[key]
             batch = getattr(shaft, "on_sync_write", None)
             if batch is not None:
-                batch(servos, address, length, now)
+                batch(group, address, length, now)
             else:
-                for servo in servos:
+                for servo in group:
                     shaft.on_write(servo, address, length, now)
-        for servo in index.listening:
-            servo.check_alarms()
 
 
 def parse_ids(spec: str, *, low: int = 0, high: int = 253) -> list[int]:

@@ -16,6 +16,7 @@ from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import BROADCAST_ID, encode_status
 
 if TYPE_CHECKING:
+    from hexa.emulator.registers import RegisterFile
     from hexa.emulator.shaft import ShaftModel
 
 RETURN_DELAY_UNIT_S = 2e-6
@@ -69,7 +70,11 @@ class EmulatedServo:
         self.firmware = firmware
         self._shaft: ShaftModel | None = shaft
         self._layout = _register_layout(table)
-        self.memory = table.defaults()
+        self.memory: bytearray | memoryview = table.defaults()
+        """The control table (a row of a :class:`RegisterFile` once attached to one)."""
+        self.registers: RegisterFile | None = None
+        self.row = -1
+        """This servo's row of :attr:`registers`."""
         self._id = self._level = self._baudrate = 0
         self._return_delay_s = 0.0
         self._owner: list[Register | None] = [None] * table.size
@@ -102,6 +107,15 @@ class EmulatedServo:
         self._alarm_stale = True
         if address in _CACHED:
             self._sync_cache()
+
+    def attach_memory(self, memory: memoryview, registers: RegisterFile, row: int) -> None:
+        """Use ``memory`` (row ``row`` of ``registers``, already holding this servo's table)
+        as the control table from now on."""
+        if len(memory) != self.table.size:
+            raise ValueError(f"servo {self.id}: memory of {len(memory)} bytes for a "
+                             f"{self.table.size}-byte control table")
+        self.memory, self.registers, self.row = memory, registers, row
+        Identity.epoch += 1
 
     def _sync_cache(self) -> None:
         """Re-read the registers kept as attributes after memory at their addresses changed."""

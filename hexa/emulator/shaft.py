@@ -186,7 +186,7 @@ class KinematicShaft:
 def _motion_registers(servo: EmulatedServo) -> bytes:
     """Angle limits, Torque Enable, Goal Position, Moving Speed and Torque Limit, as bytes."""
     memory = servo.memory
-    return bytes(memory[6:10] + memory[24:25] + memory[30:36])
+    return bytes(memory[6:10]) + bytes(memory[24:25]) + bytes(memory[30:36])
 
 
 def _units_to_rate(units: int) -> float:

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from hexa.config.sim import ServoModelConfig
 
 F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
 Buffer = bytes | bytearray | memoryview
 """A servo's control-table image (``EmulatedServo.memory``)."""
 FULL_SCALE = 1023.0
@@ -98,6 +99,9 @@ class AX12Bank:
         self.duty = z.copy()
         """Signed PWM duty of the last :meth:`control` call, −1..1, + toward larger ticks."""
         self.temperature = np.full(n, p.ambient_temperature + 7.0)
+        self.thermal_epoch = 0
+        """Bumped whenever :attr:`temperature` or :attr:`temp_limit` may have changed (writers
+        of ``temperature`` from outside the bank bump it too)."""
         self._idle = np.ones(n, dtype=bool)
         self._driven = np.zeros(n)
         """``enabled`` as 0.0 / 1.0, to multiply the duty with."""
@@ -122,8 +126,10 @@ class AX12Bank:
         self._turning = np.zeros(n, dtype=bool)
         self._limits = [(0.0, FULL_SCALE)] * n
         """(CW, CCW) angle limits per servo as Python floats, for the per-write path."""
-        self._motion_words: list[tuple[int, int] | None] = [None] * n
-        """(Goal Position, Moving Speed) last loaded per servo: a repeated write is a no-op."""
+        self._goal_word = [-1] * n
+        self._speed_word = [-1] * n
+        """Goal Position and Moving Speed last loaded per servo (-1: none since the last
+        :meth:`load`): a repeated write is a no-op."""
         self._capped: set[int] = set()
         """Servos whose Moving Speed caps the set point's travel."""
 
@@ -135,6 +141,7 @@ class AX12Bank:
         self.cw_limit[i] = _u16(view, _CW_LIMIT)
         self.ccw_limit[i] = _u16(view, _CCW_LIMIT)
         self.temp_limit[i] = view[_TEMP_LIMIT]
+        self.thermal_epoch += 1
         self.margin_cw[i] = view[_CW_MARGIN]
         self.margin_ccw[i] = view[_CCW_MARGIN]
         self.slope_cw[i] = quantize_slope(view[_CW_SLOPE])
@@ -144,7 +151,7 @@ class AX12Bank:
         self.enabled[i] = bool(view[_TORQUE_ENABLE]) and self.limit[i] > 0
         self.wheel[i] = self.cw_limit[i] == 0 and self.ccw_limit[i] == 0
         self._limits[i] = (float(self.cw_limit[i]), float(self.ccw_limit[i]))
-        self._motion_words[i] = None
+        self._goal_word[i] = self._speed_word[i] = -1
         span = self.limit[i] - self.punch[i]
         self._gain_cw[i] = span / self.slope_cw[i]
         self._gain_ccw[i] = span / self.slope_ccw[i]
@@ -160,11 +167,11 @@ class AX12Bank:
     def _load_motion(self, i: int, view: memoryview) -> None:
         goal = view[_GOAL] | view[_GOAL + 1] << 8
         speed = view[_SPEED] | view[_SPEED + 1] << 8
-        if self._motion_words[i] == (goal, speed):
+        if self._goal_word[i] == goal and self._speed_word[i] == speed:
             if not self._profiled:
                 np.copyto(self.setpoint, self.goal)
             return
-        self._motion_words[i] = (goal, speed)
+        self._goal_word[i], self._speed_word[i] = goal, speed
         if self.wheel[i]:
             magnitude = (speed & (DIRECTION_BIT - 1)) / FULL_SCALE
             self.wheel_duty[i] = -magnitude if speed & DIRECTION_BIT else magnitude
@@ -183,25 +190,22 @@ class AX12Bank:
         if not self._profiled:
             np.copyto(self.setpoint, self.goal)
 
-    def load_goals(
-        self, rows: Sequence[int], goals: Sequence[int], speeds: Sequence[int]
-    ) -> bool:
+    def load_goals(self, rows: Sequence[int], goals: Sequence[int], speeds: Sequence[int]) -> bool:
         """What :meth:`on_write` of Goal Position does, for several servos at once: ``goals``
         and ``speeds`` are the Goal Position and Moving Speed words now in rows ``rows``.
 
         Applies only when no servo is in wheel mode or has a new Moving Speed (then no
         speed cap, and so no set-point profiling, changes on the way); returns False with
         nothing changed otherwise, for the caller to load servo by servo."""
-        words, wheel = self._motion_words, self.wheel
+        goal_words, speed_words = self._goal_word, self._speed_word
+        wheel = self.wheel if self._any_wheel else None
         for i, speed in zip(rows, speeds, strict=True):
-            word = words[i]
-            if word is None or word[1] != speed or wheel[i]:
-                return False
+            if speed_words[i] != speed or (wheel is not None and wheel[i]):
+                return False  # (a speed word of -1: never loaded)
         goal, limits = self.goal, self._limits
-        for i, g, speed in zip(rows, goals, speeds, strict=True):
-            word = words[i]
-            if word is not None and word[0] != g:
-                words[i] = (g, speed)
+        for i, g in zip(rows, goals, strict=True):
+            if goal_words[i] != g:
+                goal_words[i] = g
                 low, high = limits[i]
                 goal[i] = min(max(g, low), high)
         if not self._profiled:
@@ -289,6 +293,7 @@ class AX12Bank:
         power = current * current * resistance
         rise = self.temperature - p.ambient_temperature
         self.temperature += dt * (power - rise / p.thermal_resistance) / p.thermal_capacity
+        self.thermal_epoch += 1
 
 
     def status_block(self, position: F64, speed: F64) -> NDArray[np.uint8]:

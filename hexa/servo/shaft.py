@@ -12,6 +12,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from hexa.config.sim import ServoModelConfig
 from hexa.protocol.errors import ErrorFlag
@@ -19,11 +20,12 @@ from hexa.servo.ax12 import F64, TICKS_PER_RAD, AX12Bank
 
 if TYPE_CHECKING:
     from hexa.emulator.chain import ServoChain
+    from hexa.emulator.registers import StoredGoals
     from hexa.emulator.servo import EmulatedServo
 
 STATUS_START, STATUS_END, MOVING_ADDRESS = 36, 44, 46
 """Present Position .. Present Temperature are bytes 36–43; Moving is byte 46."""
-TEMPERATURE_ADDRESS = 43
+VOLTAGE_ADDRESS, TEMPERATURE_ADDRESS = 42, 43
 GOAL_ADDRESS = 30
 """Goal Position (2 bytes), followed by Moving Speed (2 bytes)."""
 HEAT_EVERY = 10
@@ -34,63 +36,64 @@ class StatusPublisher:
     """Copies a bank's measured registers into the servos' memory and raises the
     Overheating alarm (which, through the Shutdown mask, zeroes Torque Limit).
 
-    :meth:`publish` writes every present register; :meth:`publish_state` only what the
-    servos' error state is judged on (Present Temperature) — enough before a SYNC WRITE,
-    whose servos answer nothing, so a model may leave the rest until a servo is asked.
+    The servos' memories move into one :class:`~hexa.emulator.registers.RegisterFile`
+    (:attr:`registers`, row ``i`` = servo ``i`` = bank row ``i``), so publishing is a few
+    numpy assignments. :meth:`publish` writes every present register; :meth:`publish_state`
+    only what the servos' error state is judged on (Present Temperature) — enough before a
+    SYNC WRITE, which no servo answers, so a model may leave the rest until a servo is asked.
     """
 
     def __init__(self, servos: Sequence[EmulatedServo], bank: AX12Bank) -> None:
+        from hexa.emulator.registers import RegisterFile
+
         self.servos = list(servos)
         self.bank = bank
+        self.registers = RegisterFile(self.servos)
         n = len(self.servos)
         self._hot = np.zeros(n, dtype=bool)
         self._hot_now = np.zeros(n, dtype=bool)
-        self._state = bytes(2 * n)
-        """Present Voltage and Temperature bytes last written, two per servo."""
         self._temperature = np.zeros(n)
         self._temperature_bytes = np.zeros(n, dtype=np.uint8)
+        self._judged = -1
+        """The bank's thermal epoch when temperature and alarms were last brought up to date."""
 
     def publish(self, position: F64, speed: F64) -> None:
         """Write Present Position/Speed/Load/Voltage/Temperature and Moving of every servo."""
         block = self.bank.status_block(position, speed)
-        rows = block.tobytes()
-        moving = self.bank.moving(speed).tolist()
-        width = STATUS_END - STATUS_START
-        for i, servo in enumerate(self.servos):
-            memory = servo.memory
-            memory[STATUS_START:STATUS_END] = rows[i * width : (i + 1) * width]
-            memory[MOVING_ADDRESS] = moving[i]
-        self._note_state(block[:, 6:8].tobytes())
+        table = self.registers.table
+        self._note_state(table[:, VOLTAGE_ADDRESS : STATUS_END], block[:, 6:8])
+        table[:, STATUS_START:STATUS_END] = block
+        table[:, MOVING_ADDRESS] = self.bank.moving(speed)
         self._check_hot()
+        self._judged = self.bank.thermal_epoch
 
     def publish_state(self) -> None:
         """Write only Present Temperature (what the error state needs); raise or clear the
         Overheating alarm."""
-        bank = self.bank
+        if self.bank.thermal_epoch == self._judged:
+            return
+        self._judged = self.bank.thermal_epoch
         t = self._temperature
-        np.rint(bank.temperature, out=t)
+        np.rint(self.bank.temperature, out=t)
         np.maximum(t, 0.0, out=t)
         np.minimum(t, 255.0, out=t)
         temps = self._temperature_bytes
         temps[:] = t
-        state = bytearray(self._state)
-        state[1::2] = temps.tobytes()
-        if state != self._state:
-            for i in self._changed(bytes(state)):
-                self.servos[i].memory[TEMPERATURE_ADDRESS] = state[2 * i + 1]
-            self._note_state(bytes(state))
+        column = self.registers.table[:, TEMPERATURE_ADDRESS]
+        if not np.array_equal(column, temps):
+            self._note_state(column, temps)
+            column[:] = temps
         self._check_hot()
 
-    def _changed(self, state: bytes) -> list[int]:
-        old = self._state
-        return [i for i in range(len(self.servos))
-                if state[2 * i : 2 * i + 2] != old[2 * i : 2 * i + 2]]
-
-    def _note_state(self, state: bytes) -> None:
-        if state != self._state:
-            for i in self._changed(state):
-                self.servos[i].note_state_change()
-            self._state = state
+    def _note_state(self, old: NDArray[np.uint8], new: NDArray[np.uint8]) -> None:
+        """Tell the servos whose Present Voltage/Temperature is about to change."""
+        if np.array_equal(old, new):
+            return
+        differs = old != new
+        if differs.ndim > 1:
+            differs = differs.any(axis=1)
+        for i in np.flatnonzero(differs).tolist():
+            self.servos[i].note_state_change()
 
     def _check_hot(self) -> None:
         hot = np.greater(self.bank.temperature, self.bank.temp_limit, out=self._hot_now)
@@ -194,6 +197,15 @@ class DynamicShaft:
         for servo in servos:
             self.on_write(servo, address, length, now)
 
+    def on_sync_write_rows(self, stored: StoredGoals, address: int, length: int,
+                           now: float) -> None:
+        """:meth:`on_sync_write` given what :meth:`RegisterFile.store_goals` stored: register
+        rows (= bank rows), their Goal Position and Moving Speed words."""
+        self.refresh(now)
+        if not self.bank.load_goals(*stored):
+            for i in sorted(stored[0]):
+                self.on_write(self.servos[i], address, length, now)
+
     def _integrate(self, steps: int) -> None:
         bank, dt, inertia = self.bank, self.dt, self.inertia
         coulomb = self.params.coulomb_friction
@@ -224,6 +236,7 @@ class DynamicShaft:
         bank = self.bank
         ambient = p.ambient_temperature
         bank.temperature[:] = ambient + (bank.temperature - ambient) * decay
+        bank.thermal_epoch += 1
         self.time += span
 
 

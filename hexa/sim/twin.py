@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from hexa.config.robot import RobotDescription
 from hexa.config.sim import SimConfig
 from hexa.emulator.chain import ServoChain
+from hexa.emulator.registers import StoredGoals
 from hexa.emulator.servo import EmulatedServo
 from hexa.protocol.control_table import register_from_baud
 from hexa.servo.shaft import GOAL_ADDRESS, StatusPublisher, load_goals
@@ -89,6 +90,14 @@ class TwinShaft:
             return
         for servo in servos:
             self.on_write(servo, address, length, now)
+
+    def on_sync_write_rows(self, stored: StoredGoals, address: int, length: int,
+                           now: float) -> None:
+        """:meth:`on_sync_write` given what :meth:`RegisterFile.store_goals` stored: register
+        rows (= bank rows), their Goal Position and Moving Speed words."""
+        if not self.world.bank.load_goals(*stored):
+            for i in sorted(stored[0]):
+                self.on_write(self.servos[i], address, length, now)
 
 
 class Twin:

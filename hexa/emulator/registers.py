@@ -1,0 +1,90 @@
+"""The control tables of several emulated servos in one buffer, one row per servo.
+
+A :class:`RegisterFile` takes over the memory of the servos it is given: each servo's
+``memory`` becomes a writable view of its row, so the servo reads and writes it exactly as
+before, while a shaft model or the chain can read or write one register of every servo in a
+single numpy operation — publishing the present registers of 18 servos, or storing a SYNC
+WRITE's set points, without a Python loop over the servos.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from hexa.emulator.servo import EmulatedServo
+
+U8 = NDArray[np.uint8]
+StoredGoals = tuple[list[int], list[int], list[int]]
+"""Rows stored by :meth:`RegisterFile.store_goals`, their Goal Position and Moving Speed."""
+
+_GOAL = 30
+_GOAL_MAX, _SPEED_MAX, _WHEEL_SPEED_MAX = 1023, 1023, 2047
+
+
+class RegisterFile:
+    """The memories of ``servos`` (one control table) as rows ``0..n-1`` of :attr:`table`."""
+
+    def __init__(self, servos: Sequence[EmulatedServo]) -> None:
+        if not servos:
+            raise ValueError("a register file needs at least one servo")
+        size = servos[0].table.size
+        if any(s.table.size != size for s in servos):
+            raise ValueError("the servos of one register file must share a control table")
+        self.servos = list(servos)
+        self.size = size
+        self.buffer = bytearray(size * len(servos))
+        self.table: U8 = np.frombuffer(self.buffer, dtype=np.uint8).reshape(len(servos), size)
+        """One row per servo: writing it writes the servos' memory."""
+        view = memoryview(self.buffer)
+        for row, servo in enumerate(self.servos):
+            start = row * size
+            self.buffer[start : start + size] = servo.memory
+            servo.attach_memory(view[start : start + size], self, row)
+
+    def store_goals(
+        self, params: bytes, length: int, row_of_id: Sequence[int]
+    ) -> StoredGoals | None:
+        """Store a SYNC WRITE's set points: ``params`` (address, length, then per servo its id
+        and ``length`` = 2 bytes of Goal Position or 4 of Goal Position + Moving Speed) for
+        the ids ``row_of_id`` maps to a row (-1: not here). Each slice passes the checks a
+        servo makes of such a write (goal 0–1023 and within the angle limits unless in wheel
+        mode; speed 0–1023, 0–2047 in wheel mode) or is left alone, as a servo ignores a bad
+        SYNC WRITE slice. Returns the rows stored, in packet order, with the Goal Position
+        and Moving Speed words they now hold; ``None`` (nothing stored) when an id repeats
+        (the servo then takes the first slice: the caller's general path)."""
+        step = length + 1
+        ids = params[2::step]
+        if len(set(ids)) != len(ids):
+            return None
+        buffer, size = self.buffer, self.size
+        rows: list[int] = []
+        goals: list[int] = []
+        speeds: list[int] = []
+        for k in range(2, len(params), step):
+            row = row_of_id[params[k]]
+            if row < 0:
+                continue
+            goal = params[k + 1] | params[k + 2] << 8
+            base = row * size
+            cw = buffer[base + 6] | buffer[base + 7] << 8
+            ccw = buffer[base + 8] | buffer[base + 9] << 8
+            wheel = cw == ccw == 0
+            if goal > _GOAL_MAX or not (wheel or cw <= goal <= ccw):
+                continue
+            if length == 4:
+                speed = params[k + 3] | params[k + 4] << 8
+                if speed > (_WHEEL_SPEED_MAX if wheel else _SPEED_MAX):
+                    continue
+                buffer[base + _GOAL : base + _GOAL + 4] = params[k + 1 : k + 5]
+            else:
+                buffer[base + _GOAL : base + _GOAL + 2] = params[k + 1 : k + 3]
+                speed = buffer[base + _GOAL + 2] | buffer[base + _GOAL + 3] << 8
+            rows.append(row)
+            goals.append(goal)
+            speeds.append(speed)
+        return rows, goals, speeds
