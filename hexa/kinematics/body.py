@@ -116,7 +116,16 @@ class BodyKinematics:
 
     def feet_in_trunk(self, feet_world: Mapping[str, Vec3], pose: BodyPose) -> dict[str, Vec3]:
         """World-frame foot positions seen from a trunk at ``pose``."""
-        return {name: pose.to_trunk(p) for name, p in feet_world.items()}
+        r = pose.rotation()  # once for all feet: the arithmetic of BodyPose.to_trunk
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r
+        x, y, z = pose.x, pose.y, pose.z
+        out: dict[str, Vec3] = {}
+        for name, w in feet_world.items():
+            d0, d1, d2 = w[0] - x, w[1] - y, w[2] - z
+            out[name] = (r00 * d0 + r10 * d1 + r20 * d2,
+                         r01 * d0 + r11 * d1 + r21 * d2,
+                         r02 * d0 + r12 * d1 + r22 * d2)
+        return out
 
     def feet_in_world(self, feet_trunk: Mapping[str, Vec3], pose: BodyPose) -> dict[str, Vec3]:
         """Trunk-frame foot positions placed in the world by ``pose``."""
@@ -139,10 +148,11 @@ class BodyKinematics:
     def set_points_trunk(self, feet_trunk: Mapping[str, Vec3]) -> dict[int, int]:
         """Rounded, limit-checked set points (servo id → tick) for trunk-frame feet."""
         out: dict[int, int] = {}
+        legs = self.legs
         for name, p in feet_trunk.items():
-            leg = self.leg(name)
-            for servo, tick in zip(leg.servos, leg.set_points(p), strict=True):
-                out[servo.id] = tick
+            leg = legs.get(name) or self.leg(name)
+            (a, b, c), (ta, tb, tc) = leg.servo_ids, leg.set_points(p)
+            out[a], out[b], out[c] = ta, tb, tc
         return out
 
     def feet_from_ticks(self, ticks: Mapping[int, float]) -> dict[str, Vec3]:

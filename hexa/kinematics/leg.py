@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from hexa.config.robot import JointServo, LegDescription, LinkDescription
+from hexa.config.robot import CENTER_TICK, TICK_RAD, JointServo, LegDescription, LinkDescription
 from hexa.errors import KinematicsError
 
 Vec3 = tuple[float, float, float]
@@ -57,7 +57,7 @@ class LegKinematics:
     Methods ending in ``_local`` work in the leg's mount frame; the others in the trunk frame.
     """
 
-    __slots__ = ("_cos", "_sin", "leg", "links", "mount", "name")
+    __slots__ = ("_cos", "_fast", "_sin", "leg", "links", "mount", "name", "servo_ids")
 
     def __init__(self, leg: LegDescription, links: LinkDescription) -> None:
         self.leg = leg
@@ -67,6 +67,14 @@ class LegKinematics:
         yaw = math.radians(leg.mount_yaw_deg)
         self._cos = math.cos(yaw)
         self._sin = math.sin(yaw)
+        self.servo_ids = (leg.coxa.id, leg.femur.id, leg.tibia.id)
+        lo, hi = self.reach
+        self._fast = (
+            links.coxa_length, links.femur_length, links.tibia_length, lo, hi,
+            tuple((CENTER_TICK + s.offset, s.direction, s.min_tick, s.max_tick)
+                  for s in leg.servos),
+        )
+        """The constants :meth:`set_points` needs, as plain floats and ints."""
 
     # -- frames -----------------------------------------------------------------------------
 
@@ -161,7 +169,32 @@ class LegKinematics:
         """Rounded, limit-checked set points (coxa, femur, tibia ticks) for a trunk-frame foot.
 
         Raises KinematicsError naming the leg, the target and the reach or joint limit.
+        The same arithmetic as ``to_ticks(ik(p))`` then :meth:`check_limits`, written out in
+        one function (it runs for every leg at every control tick); a target it cannot meet
+        goes through those methods for their error message.
         """
+        l1, l2, l3, lo, hi, joints = self._fast
+        c, s = self._cos, self._sin
+        mount = self.mount
+        dx, dy, z = p[0] - mount[0], p[1] - mount[1], p[2] - mount[2]
+        x, y = c * dx + s * dy, -s * dx + c * dy
+        r = math.hypot(x, y)
+        coxa = math.atan2(y, x) if r > _EPS else 0.0
+        u = r - l1
+        d2 = u * u + z * z
+        d = math.sqrt(d2)
+        if not (d > hi * (1 + 1e-12) or d < lo * (1 - 1e-12)):
+            cos_t = max(-1.0, min(1.0, (d2 - l2 * l2 - l3 * l3) / (2 * l2 * l3)))
+            tibia = -math.acos(cos_t)
+            femur = math.atan2(z, u) - math.atan2(l3 * math.sin(tibia), l2 + l3 * math.cos(tibia))
+            femur = math.remainder(femur, math.tau)
+            (b0, s0, lo0, hi0), (b1, s1, lo1, hi1), (b2, s2, lo2, hi2) = joints
+            t0 = round(b0 + s0 * coxa / TICK_RAD)
+            t1 = round(b1 + s1 * femur / TICK_RAD)
+            t2 = round(b2 + s2 * tibia / TICK_RAD)
+            if (lo0 - 1e-9 <= t0 <= hi0 + 1e-9 and lo1 - 1e-9 <= t1 <= hi1 + 1e-9
+                    and lo2 - 1e-9 <= t2 <= hi2 + 1e-9):
+                return (t0, t1, t2)
         ticks = self.to_ticks(self.ik(p))
         rounded = (round(ticks[0]), round(ticks[1]), round(ticks[2]))
         self.check_limits(rounded, p)
