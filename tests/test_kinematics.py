@@ -186,3 +186,24 @@ def test_leg_kinematics_standalone() -> None:
     leg = LegKinematics(ROBOT.legs[0], ROBOT.links)
     assert leg.name == "lf"
     assert leg.reach[1] == pytest.approx(0.199)
+
+
+@settings(max_examples=300, deadline=None)
+@given(reachable())
+def test_set_points_equal_the_rounded_ticks_of_ik_or_raise_as_check_limits(
+    case: tuple[str, tuple[float, float, float]],
+) -> None:
+    """set_points is written out for speed: the same numbers (bit for bit) as the methods."""
+    name, q = case
+    leg = BODY.legs[name]
+    p = leg.to_trunk(q)
+    ticks = leg.to_ticks(leg.ik(p))
+    rounded = (round(ticks[0]), round(ticks[1]), round(ticks[2]))
+    try:
+        leg.check_limits(rounded, p)
+    except KinematicsError as e:
+        with pytest.raises(KinematicsError) as got:
+            leg.set_points(p)
+        assert str(got.value) == str(e)
+    else:
+        assert leg.set_points(p) == rounded
