@@ -207,3 +207,10 @@ def test_set_points_equal_the_rounded_ticks_of_ik_or_raise_as_check_limits(
         assert str(got.value) == str(e)
     else:
         assert leg.set_points(p) == rounded
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.sampled_from(LEG_NAMES), st.floats(0, 1023), st.floats(0, 1023), st.floats(0, 1023))
+def test_foot_from_ticks_equals_fk_of_from_ticks(name: str, a: float, b: float, c: float) -> None:
+    leg = BODY.legs[name]
+    assert leg.foot_from_ticks((a, b, c)) == leg.fk(leg.from_ticks((a, b, c)))

@@ -57,7 +57,8 @@ class LegKinematics:
     Methods ending in ``_local`` work in the leg's mount frame; the others in the trunk frame.
     """
 
-    __slots__ = ("_cos", "_fast", "_sin", "leg", "links", "mount", "name", "servo_ids")
+    __slots__ = ("_cos", "_fast", "_offsets", "_sin", "leg", "links", "mount", "name",
+                 "servo_ids")
 
     def __init__(self, leg: LegDescription, links: LinkDescription) -> None:
         self.leg = leg
@@ -75,6 +76,7 @@ class LegKinematics:
                   for s in leg.servos),
         )
         """The constants :meth:`set_points` needs, as plain floats and ints."""
+        self._offsets = (leg.coxa.offset, leg.femur.offset, leg.tibia.offset)
 
     # -- frames -----------------------------------------------------------------------------
 
@@ -201,5 +203,15 @@ class LegKinematics:
         return rounded
 
     def foot_from_ticks(self, ticks: JointTicks | tuple[float, float, float]) -> Vec3:
-        """Trunk-frame foot position for servo positions in ticks (e.g. present positions)."""
-        return self.fk(self.from_ticks(ticks))
+        """Trunk-frame foot position for servo positions in ticks (e.g. present positions):
+        ``fk(from_ticks(ticks))``, written out with the same arithmetic."""
+        l1, l2, l3, _, _, ((_, s0, _, _), (_, s1, _, _), (_, s2, _, _)) = self._fast
+        o0, o1, o2 = self._offsets
+        c = s0 * (ticks[0] - CENTER_TICK - o0) * TICK_RAD
+        f = s1 * (ticks[1] - CENTER_TICK - o1) * TICK_RAD
+        t = s2 * (ticks[2] - CENTER_TICK - o2) * TICK_RAD
+        r = l1 + l2 * math.cos(f) + l3 * math.cos(f + t)
+        z = l2 * math.sin(f) + l3 * math.sin(f + t)
+        q0, q1 = r * math.cos(c), r * math.sin(c)
+        cy, sy, mount = self._cos, self._sin, self.mount
+        return (cy * q0 - sy * q1 + mount[0], sy * q0 + cy * q1 + mount[1], z + mount[2])

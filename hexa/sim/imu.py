@@ -77,6 +77,19 @@ class ImuBuffer:
         row[5:8] = gyro
         row[8:11] = acc
 
+    def record_block(self, t: float, sample: F64) -> None:
+        """Store one sample given as quat, gyro and acc back to back (10 values, copied)."""
+        capacity = len(self._rows)
+        index = (self._start + self._count) % capacity
+        if self._count == capacity:
+            self._start = (self._start + 1) % capacity
+            self.dropped += 1
+        else:
+            self._count += 1
+        row = self._rows[index]
+        row[0] = t
+        row[1:11] = sample
+
     def clear(self) -> None:
         self._start = self._count = 0
 

@@ -62,6 +62,10 @@ class World:
         self._sensordata = self.data.sensordata
         self._gain = self.rm.tick_sign * self.bank.drive_torque
         self._imu = (self.rm.imu_quat, self.rm.imu_gyro, self.rm.imu_acc)
+        q, g, a = self._imu
+        contiguous = q.stop == g.start and g.stop == a.start and a.stop - q.start == 10
+        self._imu_block = self._sensordata[q.start : a.stop] if contiguous else None
+        """The IMU's sensor values as one view when MuJoCo laid them out back to back."""
         self.stance_ticks = self._stance_ticks()
         """Stance set points in servo order."""
         self.place(self.stance_ticks)
@@ -124,9 +128,13 @@ class World:
         k = self.steps
         self.steps = k + 1
         if k % self._decimation == 0:
-            sd = self._sensordata
-            q, g, a = self._imu
-            self.imu.record(k * self.dt, sd[q], sd[g], sd[a])
+            block = self._imu_block
+            if block is not None:
+                self.imu.record_block(k * self.dt, block)
+            else:
+                sd = self._sensordata
+                q, g, a = self._imu
+                self.imu.record(k * self.dt, sd[q], sd[g], sd[a])
         if self.steps % HEAT_EVERY == 0:
             self.bank.heat(self.speeds(), HEAT_EVERY * self.dt)
 
