@@ -111,3 +111,13 @@ def test_calibrated_epsilon_follows_the_setup() -> None:
     assert set(fast) == set(slow) == {"lf", "lm", "lr", "rf", "rm", "rr"}
     # longer interpolation steps lag further behind their set points: a larger ε (Fig. 4)
     assert min(slow.values()) > max(fast.values()) >= 3.0
+
+
+def test_calibrate_margin_moves_every_threshold_by_the_margin() -> None:
+    from hexa.experiments.walk import calibrated_epsilon
+
+    setup = {"gait.name": "adaptive", "gait.params": {"order": "tripod"},
+             "plugins.contact_detector": "predictive", "gait.t_des_s": 0.5, "gait.t_con_ms": 4}
+    paper = calibrated_epsilon(setup)
+    wider = calibrated_epsilon(setup, margin=4.0)
+    assert wider == {leg: eps + 1.0 for leg, eps in paper.items()}

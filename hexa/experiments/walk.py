@@ -14,11 +14,12 @@ tick and drains the 400 Hz IMU. Reported (all from simulated time, so equal on a
   the IMU's roll, pitch and vertical specific force with their means removed, and their
   standard deviations (``*_std``).
 
-With ``calibrate`` (``{"swings": N}``) the contact thresholds are the paper's, for this setup:
+With ``calibrate`` (``{"swings": N}``, optionally ``"margin": M``) the contact thresholds are the
+paper's, for this setup:
 first :func:`hexa.calibration.calibrate` swings every leg freely on a twin standing on flat
 ground with the run's gait, detector, t_con and t_des (so ε does not depend on the terrain
-seed, and is computed once per setup and process), ε = median + 3 ticks per leg; the walk then
-runs with those ``calibration.epsilon_ticks`` (reported as ``epsilon_ticks``).
+seed, and is computed once per setup and process), ε = median + 3 ticks (or + M) per leg; the
+walk then runs with those ``calibration.epsilon_ticks`` (reported as ``epsilon_ticks``).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hexa.calibration import MARGIN_TICKS
 from hexa.errors import HexaError
 
 if TYPE_CHECKING:
@@ -118,36 +120,39 @@ CALIBRATION_KEYS = ("gait.", "plugins.", "bus.", "robot")
 
 
 @functools.lru_cache(maxsize=64)
-def _epsilon(key: str, swings: int) -> tuple[tuple[str, float], ...]:
+def _epsilon(key: str, swings: int, margin: float) -> tuple[tuple[str, float], ...]:
     from hexa.calibration import calibrate
     from hexa.runtime import run
 
     overrides = {**json.loads(key), "backend.sim.terrain.name": "flat"}
 
     async def main(robot: Robot) -> tuple[tuple[str, float], ...]:
-        result = await calibrate(robot, swings=swings)
+        result = await calibrate(robot, swings=swings, margin=margin)
         return tuple(sorted(result.epsilon_ticks.items()))
 
     eps: tuple[tuple[str, float], ...] = run(main, hexa_config(overrides, 0))
     return eps
 
 
-def calibrated_epsilon(overrides: dict[str, Any], swings: int = 1) -> dict[str, float]:
+def calibrated_epsilon(overrides: dict[str, Any], swings: int = 1,
+                       margin: float = MARGIN_TICKS) -> dict[str, float]:
     """ε per leg for the setup ``overrides`` describe (see the module docstring)."""
     shaping = {k: v for k, v in overrides.items() if k.startswith(CALIBRATION_KEYS)}
-    return dict(_epsilon(json.dumps(shaping, sort_keys=True), swings))
+    return dict(_epsilon(json.dumps(shaping, sort_keys=True), swings, margin))
 
 
 def walk_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
     """One walk (see the module docstring). ``config``: ``hexa`` (dotted overrides),
     ``limits`` (``duration_s``/``distance_m``/``gait_cycles``), ``window_s`` and
-    ``calibrate`` (None, or ``{"swings": N}``)."""
+    ``calibrate`` (None, or ``{"swings": N}`` with an optional ``"margin"`` in ticks)."""
     from hexa.runtime import run
 
     overrides = dict(config.get("hexa", {}))
     epsilon: dict[str, float] | None = None
     if config.get("calibrate"):
-        epsilon = calibrated_epsilon(overrides, int(config["calibrate"].get("swings", 1)))
+        calib = config["calibrate"]
+        epsilon = calibrated_epsilon(overrides, int(calib.get("swings", 1)),
+                                     float(calib.get("margin", MARGIN_TICKS)))
         overrides["calibration.epsilon_ticks"] = epsilon
     cfg = hexa_config(overrides, seed)
     limits = dict(config.get("limits", {}))
