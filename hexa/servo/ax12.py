@@ -269,6 +269,36 @@ class AX12Bank:
         duty *= self._driven
         return duty
 
+    def control_one(self, position: float) -> float:
+        """:meth:`control` of a bank of one servo, in plain floats: the same operations in the
+        same order, so the same result to the bit (a 1-element numpy call costs more than
+        the arithmetic). Updates :attr:`duty` and the set point as :meth:`control` does."""
+        if self._profiled:
+            sp = position if self._idle[0] else float(self.setpoint[0])
+            e = float(self.goal[0]) - sp
+            e = min(max(e, float(self._step_lo[0])), float(self._step_hi[0]))
+            sp += e
+            self.setpoint[0] = sp
+            e = sp - position
+        else:
+            e = float(self.goal[0]) - position
+        a = abs(e)
+        if self._symmetric or not e > 0.0:
+            a -= float(self.margin_ccw[0])
+            duty = a * float(self._gain_ccw[0])
+        else:
+            a -= float(self.margin_cw[0])
+            duty = a * float(self._gain_cw[0])
+        duty += float(self.punch[0])
+        duty = min(duty, float(self.limit[0]))
+        duty *= 1.0 if a > 0.0 else 0.0
+        duty = math.copysign(duty, e)
+        if self._any_wheel and self.wheel[0]:
+            duty = float(self.wheel_duty[0])
+        duty *= float(self._driven[0])
+        self.duty[0] = duty
+        return duty
+
     def settled(self) -> bool:
         """True when no driven servo's set point is still travelling toward its goal."""
         return not bool(((self.setpoint != self.goal) & self.enabled & ~self.wheel).any())

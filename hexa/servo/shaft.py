@@ -158,29 +158,39 @@ class DynamicShaft:
         self._index = {id(s): i for i, s in enumerate(self.servos)}
         self._publisher = StatusPublisher(self.servos, self.bank)
         self._damping = np.zeros(n)
+        self.scalar = True
+        """Step a one-servo bank in plain floats (:meth:`_integrate_one`); False: numpy."""
         for i, servo in enumerate(self.servos):
             servo.shaft = self
             self.bank.load(i, servo.memory)
             self.bank.hold(i, self.position[i])
         self._update_damping()
         self._publisher.publish(self.position, self.velocity * TICKS_PER_RAD)
+        self._published = self.time
 
     def _update_damping(self) -> None:
         p = self.params
         self._damping = np.where(self.bank.enabled, self.bank.damping, 0.0) + p.viscous_friction
 
     def refresh(self, now: float) -> None:
+        self.advance(now)
+        if self.time != self._published:
+            self._publisher.publish(self.position, self.velocity * TICKS_PER_RAD)
+            self._published = self.time
+
+    def advance(self, now: float) -> None:
+        """Integrate up to ``now``; only the error state's inputs (temperature, Overheating)
+        reach the servos' memory — the present registers wait for :meth:`refresh`."""
         steps = math.floor((now - self.time) / self.dt + 1e-9)
-        if steps <= 0:
-            return
-        self._integrate(steps)
-        self._publisher.publish(self.position, self.velocity * TICKS_PER_RAD)
+        if steps > 0:
+            self._integrate(steps)
+            self._publisher.publish_state()
 
     def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
         i = self._index.get(id(servo))
         if i is None:
             return
-        self.refresh(now)
+        self.advance(now)
         if self.bank.on_write(i, servo.memory, address, length):
             self.bank.hold(i, self.position[i])
             self._update_damping()
@@ -189,7 +199,7 @@ class DynamicShaft:
         self, servos: Sequence[EmulatedServo], address: int, length: int, now: float
     ) -> None:
         """:meth:`on_write` of every servo that took one SYNC WRITE, set points in one call."""
-        self.refresh(now)
+        self.advance(now)
         if address == GOAL_ADDRESS and length in (2, 4) and load_goals(
             self.bank, self._index, servos
         ):
@@ -201,12 +211,15 @@ class DynamicShaft:
                            now: float) -> None:
         """:meth:`on_sync_write` given what :meth:`RegisterFile.store_goals` stored: register
         rows (= bank rows), their Goal Position and Moving Speed words."""
-        self.refresh(now)
+        self.advance(now)
         if not self.bank.load_goals(*stored):
             for i in sorted(stored[0]):
                 self.on_write(self.servos[i], address, length, now)
 
     def _integrate(self, steps: int) -> None:
+        if self.bank.n == 1 and self.scalar:
+            self._integrate_one(steps)
+            return
         bank, dt, inertia = self.bank, self.dt, self.inertia
         coulomb = self.params.coulomb_friction
         w, pos = self.velocity, self.position
@@ -228,6 +241,41 @@ class DynamicShaft:
                 bank.heat(w * TICKS_PER_RAD, HEAT_EVERY * dt)
             self.time += dt
 
+    def _integrate_one(self, steps: int) -> None:
+        """:meth:`_integrate` of a single servo in plain floats: the same operations in the
+        same order (numpy's elementwise float64 arithmetic is IEEE's, as Python's), so the
+        same trajectory to the bit at a fraction of the cost of 1-element numpy calls."""
+        bank, dt, inertia = self.bank, self.dt, self.inertia
+        coulomb = self.params.coulomb_friction
+        drive = bank.drive_torque
+        damping = float(self._damping[0])
+        external = float(self.external_torque[0])
+        w, pos = float(self.velocity[0]), float(self.position[0])
+        scale = dt * TICKS_PER_RAD
+        try:
+            for k in range(steps):
+                duty = bank.control_one(pos)
+                if duty == 0.0 and w == 0.0 and bank.settled() and external == 0.0:
+                    self.velocity[0], self.position[0] = w, pos
+                    self._rest(steps - k)
+                    return
+                tau = drive * duty + external
+                momentum = inertia * w
+                denominator = inertia + dt * damping
+                free = (momentum + dt * tau) / denominator
+                moved = (momentum + dt * (tau - coulomb * _sign(free))) / denominator
+                if _sign(moved) != _sign(free):
+                    moved = 0.0
+                w = moved
+                pos += w * scale
+                pos = min(max(pos, 0.0), 1023.0)
+                if (k + 1) % HEAT_EVERY == 0:
+                    self.velocity[0], self.position[0] = w, pos
+                    bank.heat(self.velocity * TICKS_PER_RAD, HEAT_EVERY * dt)
+                self.time += dt
+        finally:
+            self.velocity[0], self.position[0] = w, pos
+
     def _rest(self, steps: int) -> None:
         """Skip ``steps`` at standstill with no drive: only the windings cool."""
         p = self.params
@@ -238,6 +286,11 @@ class DynamicShaft:
         bank.temperature[:] = ambient + (bank.temperature - ambient) * decay
         bank.thermal_epoch += 1
         self.time += span
+
+
+def _sign(x: float) -> float:
+    """``np.sign`` of a float: -1, 0 or 1 (0.0 for either zero)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
 
 
 def dynamic_chain(

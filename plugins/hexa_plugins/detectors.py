@@ -243,13 +243,13 @@ class _SwingModel:
         if k <= self.commanded:
             return
         self.commanded = k
-        self.shaft.refresh(at)
+        self.shaft.advance(at)  # the model's registers are never read: no publishing
         for sid, servo in zip(self.read_ids, self.servos, strict=True):
             servo.set("GOAL_POSITION", int(set_points[self.joint[sid]]))
             self.shaft.on_write(servo, 30, 2, at)
 
     def position(self, sid: int, at: float) -> float:
-        self.shaft.refresh(at)
+        self.shaft.advance(at)
         return float(self.shaft.position[self.index[sid]])
 
 
