@@ -100,6 +100,7 @@ class AX12Bank:
         """Signed PWM duty of the last :meth:`control` call, −1..1, + toward larger ticks."""
         self.temperature = np.full(n, p.ambient_temperature + 7.0)
         self.thermal_epoch = 0
+        self._block_epoch = -1
         """Bumped whenever :attr:`temperature` or :attr:`temp_limit` may have changed (writers
         of ``temperature`` from outside the bank bump it too)."""
         self._idle = np.ones(n, dtype=bool)
@@ -345,11 +346,13 @@ class AX12Bank:
         self._words[:] = values.T
         block = self._block
         block[:, :6] = self._words.view(np.uint8)
-        temperature = self._temperature
-        np.rint(self.temperature, out=temperature)
-        np.maximum(temperature, 0.0, out=temperature)
-        np.minimum(temperature, 255.0, out=temperature)
-        block[:, 7] = temperature
+        if self._block_epoch != self.thermal_epoch:  # temperature changed since last time
+            self._block_epoch = self.thermal_epoch
+            temperature = self._temperature
+            np.rint(self.temperature, out=temperature)
+            np.maximum(temperature, 0.0, out=temperature)
+            np.minimum(temperature, 255.0, out=temperature)
+            block[:, 7] = temperature
         return block
 
     def moving(self, speed: F64) -> NDArray[np.bool_]:

@@ -80,14 +80,14 @@ class StatusPublisher:
         temps = self._temperature_bytes
         temps[:] = t
         column = self.registers.table[:, TEMPERATURE_ADDRESS]
-        if not np.array_equal(column, temps):
+        if column.tobytes() != temps.tobytes():
             self._note_state(column, temps)
             column[:] = temps
         self._check_hot()
 
     def _note_state(self, old: NDArray[np.uint8], new: NDArray[np.uint8]) -> None:
         """Tell the servos whose Present Voltage/Temperature is about to change."""
-        if np.array_equal(old, new):
+        if old.tobytes() == new.tobytes():  # (np.array_equal costs several times more)
             return
         differs = old != new
         if differs.ndim > 1:
