@@ -48,6 +48,8 @@ def register(subparsers: Any) -> None:
     sim.add_argument("--gait", default="adaptive", help="gait plugin (default adaptive)")
     sim.add_argument("--seconds", type=float, default=10.0, help="simulated walking time")
     sim.add_argument("--t-con-ms", type=float, default=4.0, help="control period (default 4)")
+    sim.add_argument("--stand", action="store_true",
+                     help="measure the robot standing (control loop at t_con) instead")
     sim.add_argument("--config", metavar="CONFIG", help="run config (default: the built-in "
                                                          "flat-ground twin)")
     _json(sim)
@@ -111,11 +113,13 @@ def run_sim(args: argparse.Namespace) -> int:
 
     _positive(args.seconds, "--seconds")
     _positive(args.t_con_ms, "--t-con-ms")
-    f = bench_sim(args.gait, seconds=args.seconds, t_con_ms=args.t_con_ms, config=args.config)
+    f = bench_sim(args.gait, seconds=args.seconds, t_con_ms=args.t_con_ms, config=args.config,
+                  stand=args.stand)
     if not math.isfinite(f.get("rtf", math.nan)):
         raise ConfigError("the walk did not run", field="--seconds")
+    what = "standing" if args.stand else f"walking, {args.gait}"
     return _emit(args, f, [
-        f"twin walking, {args.gait} at t_con {args.t_con_ms:g} ms: {f['sim_s']:.1f} s simulated "
+        f"twin {what} at t_con {args.t_con_ms:g} ms: {f['sim_s']:.1f} s simulated "
         f"in {f['wall_s']:.2f} s wall ({f['cpu_s']:.2f} s CPU)",
         f"  real-time factor {f['rtf']:.1f}x wall, {f['rtf_cpu']:.1f}x per core  (target >= 20)"
         + ("  - the robot fell" if f.get("fell") else ""),
