@@ -130,16 +130,26 @@ def bench_bus(
     rounds: int = 4, warmup: int = 20,
 ) -> dict[str, Any]:
     """Median and p99 round trip of a 2-byte READ, hexa then SDK, alternating in ``rounds``
-    blocks on the same port (so drift in the machine's load hits both)."""
-    hexa, sdk = Latencies(), Latencies()
+    blocks on the same port (so drift in the machine's load hits both). Two bare masters
+    run in the same blocks for reference (``bare_*``: busy-polling, no framework;
+    ``bare_async_*``: the least asyncio can do, see :mod:`hexa.bench_bare`): how close any
+    master can come to the port's floor, and any master that sleeps in asyncio."""
+    from hexa.bench_bare import bare_reads
+
+    kinds = {"hexa": Latencies(), "sdk": Latencies(), "bare": Latencies(),
+             "bare_async": Latencies()}
+    measures: dict[str, Callable[[str, int, int, int], Latencies]] = {
+        "hexa": _hexa_block, "sdk": sdk_reads, "bare": bare_reads, "bare_async": _bare_async_block,
+    }
     per_round = max(1, count // rounds)
     for _ in range(rounds):
-        for mine, measure in ((hexa, _hexa_block), (sdk, sdk_reads)):
-            measure(port, servo_id, warmup, baudrate)
-            block = measure(port, servo_id, per_round, baudrate)
+        for name, mine in kinds.items():
+            measures[name](port, servo_id, warmup, baudrate)
+            block = measures[name](port, servo_id, per_round, baudrate)
             mine.samples += block.samples
             mine.failures += block.failures
-    return {
+    hexa, sdk = kinds["hexa"], kinds["sdk"]
+    figures: dict[str, Any] = {
         "port": port, "id": servo_id, "count": per_round * rounds, "baudrate": baudrate,
         "hexa_median_us": hexa.median_us, "hexa_p99_us": hexa.p99_us,
         "hexa_failures": hexa.failures,
@@ -147,10 +157,21 @@ def bench_bus(
         "ratio": hexa.median_us / sdk.median_us,
         "wire_floor_us": _read_floor_us(baudrate),
     }
+    for name in ("bare", "bare_async"):
+        figures |= {f"{name}_median_us": kinds[name].median_us,
+                    f"{name}_p99_us": kinds[name].p99_us,
+                    f"{name}_failures": kinds[name].failures}
+    return figures
 
 
 def _hexa_block(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
     return run_realtime(hexa_reads(port, servo_id, count, baudrate))
+
+
+def _bare_async_block(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
+    from hexa.bench_bare import bare_async_reads
+
+    return run_realtime(bare_async_reads(port, servo_id, count, baudrate))
 
 
 def _read_floor_us(baudrate: int, return_delay_s: float = 0.0) -> float:

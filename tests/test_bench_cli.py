@@ -48,6 +48,9 @@ def test_bench_bus_json(link: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert f["ratio"] == pytest.approx(f["hexa_median_us"] / f["sdk_median_us"])
     assert f["hexa_p99_us"] >= f["hexa_median_us"] and f["sdk_p99_us"] >= f["sdk_median_us"]
     assert f["count"] == 8 and f["wire_floor_us"] == pytest.approx(160.0)
+    for master in ("bare", "bare_async"):  # the reference masters ran in the same blocks
+        assert f[f"{master}_failures"] == 0
+        assert f[f"{master}_p99_us"] >= f[f"{master}_median_us"] > 0
 
 
 def test_bench_cycle_json_on_a_given_port(link: str, capsys: pytest.CaptureFixture[str]) -> None:

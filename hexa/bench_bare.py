@@ -1,0 +1,104 @@
+"""Reference masters for ``hexa bench bus``: the least a master can do for a 2-byte READ.
+
+They run in the same blocks as hexa and DynamixelSDK, against the same port, so that the
+figures say how much of a round trip is the port and the servo behind it (the wire, the
+emulator, the pty) and how much the master: :func:`bare_reads` spins without any framework,
+:func:`bare_async_reads` sleeps in the asyncio loop as hexa does, with nothing else.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import os
+import time
+
+import serial
+
+from hexa.bench import PRESENT_POSITION, Latencies
+from hexa.errors import TransportError
+from hexa.protocol.instructions import Instruction
+from hexa.protocol.packet import OVERHEAD, encode_instruction
+
+
+def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
+    """The same READs from the least a master can do: ``os.write`` the pre-encoded request,
+    then spin on a non-blocking ``os.read`` until the 8 status bytes are in (no parsing
+    beyond the id, no framework). What it measures is the floor of the port and the servo
+    behind it (wire, emulator, pty), not a master worth having: it burns its core."""
+    request = encode_instruction(servo_id, Instruction.READ, bytes((PRESENT_POSITION, 2)))
+    fd = _open_raw(port, baudrate)
+    out = Latencies()
+    clock = time.perf_counter
+    try:
+        for _ in range(count):
+            t0 = clock()
+            os.write(fd, request)
+            reply, give_up = b"", t0 + _BARE_TIMEOUT_S
+            while len(reply) < OVERHEAD + 2 and clock() < give_up:
+                with contextlib.suppress(BlockingIOError):
+                    reply += os.read(fd, 64)
+            if len(reply) < OVERHEAD + 2 or reply[2] != servo_id:
+                out.failures += 1
+                continue
+            out.samples.append(clock() - t0)
+    finally:
+        os.close(fd)
+    return out
+
+
+async def bare_async_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
+    """The same READs from the least an asyncio master can do: a reader callback on the
+    port's descriptor resolves one future per READ (with a timer for its timeout); no bus,
+    no parser. The floor for any master that sleeps in the event loop rather than spinning."""
+    request = encode_instruction(servo_id, Instruction.READ, bytes((PRESENT_POSITION, 2)))
+    fd = _open_raw(port, baudrate)
+    loop = asyncio.get_running_loop()
+    received = bytearray()
+    waiter: list[asyncio.Future[None]] = []
+
+    def on_readable() -> None:
+        with contextlib.suppress(BlockingIOError):
+            received.extend(os.read(fd, 64))
+        if waiter and not waiter[0].done():
+            waiter[0].set_result(None)
+
+    out = Latencies()
+    clock = time.perf_counter
+    loop.add_reader(fd, on_readable)
+    try:
+        for _ in range(count):
+            t0 = clock()
+            received.clear()
+            deadline = loop.time() + _BARE_TIMEOUT_S
+            os.write(fd, request)
+            while len(received) < OVERHEAD + 2 and loop.time() < deadline:
+                future = loop.create_future()
+                waiter[:] = [future]
+                timer = loop.call_at(deadline, future.cancel)
+                with contextlib.suppress(asyncio.CancelledError):
+                    await future
+                timer.cancel()
+            if len(received) < OVERHEAD + 2 or received[2] != servo_id:
+                out.failures += 1
+                continue
+            out.samples.append(clock() - t0)
+    finally:
+        loop.remove_reader(fd)
+        os.close(fd)
+    return out
+
+
+_BARE_TIMEOUT_S = 0.01
+
+
+def _open_raw(port: str, baudrate: int) -> int:
+    """``port`` opened by pyserial (raw, ``baudrate``), its descriptor non-blocking and ours."""
+    try:
+        handle = serial.Serial(port, baudrate, timeout=0)
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise TransportError(f"cannot open: {exc}", port=port) from None
+    fd = os.dup(handle.fileno())
+    handle.close()
+    os.set_blocking(fd, False)
+    return fd
