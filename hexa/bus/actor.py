@@ -59,7 +59,10 @@ class Bus(BusOperations, TransactionRunner):
         self._transport = transport
         self._guard = TransportGuard(transport)
         self.retry = retry or RetryPolicy()
-        self.timing = timing or Timing()
+        self._timing = timing or Timing()
+        self._timeouts: dict[tuple[int, int, float, float], float] = {}
+        """Reply timeouts by (request bytes, reply parameters, return delay, adapter latency);
+        forgotten when the timing changes."""
         self.echo = transport.echo if echo is None else echo
         self.raise_on_error = raise_on_error
         self.control_table = control_table
@@ -99,6 +102,16 @@ class Bus(BusOperations, TransactionRunner):
         """The guarded transport (its wire operations work only inside the actor)."""
         return self._guard
 
+    @property
+    def timing(self) -> Timing:
+        """How wire time becomes a reply timeout."""
+        return self._timing
+
+    @timing.setter
+    def timing(self, value: Timing) -> None:
+        self._timing = value
+        self._timeouts.clear()
+
     def return_delay(self, servo_id: int) -> float:
         """Seconds ``servo_id`` waits before answering (its Return Delay Time)."""
         return self.settings.return_delay(servo_id)
@@ -132,10 +145,14 @@ class Bus(BusOperations, TransactionRunner):
         request and the reply may each wait for it.
         """
         latency = float(getattr(self._transport, "latency_s", 0.0))
-        return 2 * latency + self.timing.reply_timeout(
-            request_len, reply_params + OVERHEAD, self._transport.baudrate,
-            self.return_delay(reply_id),
-        )
+        delay = self.settings.return_delay(reply_id)
+        key = (request_len, reply_params, delay, latency)
+        timeout = self._timeouts.get(key)
+        if timeout is None:
+            timeout = self._timeouts[key] = 2 * latency + self._timing.reply_timeout(
+                request_len, reply_params + OVERHEAD, self._transport.baudrate, delay
+            )
+        return timeout
 
     @property
     def stats(self) -> BusStats:
@@ -229,9 +246,30 @@ class Bus(BusOperations, TransactionRunner):
         if task is None or self._closing or self._failure is not None:
             raise self._refusal()
         if not self._busy and self._current is None and not self._queue:
-            return await self._run_here(
-                Transaction(None, packet, reply_id, reply_params, retry, timeout, optional)
-            )
+            # The fast path: run it in this task while the bus is marked busy (others queue
+            # behind it) and the guard names this task as the owner. Cancelled once its
+            # request reached the wire, the caller hands the rest to the actor, which
+            # finishes it (that attempt, then any retries) as it finishes a queued one
+            # whose caller went away.
+            txn = Transaction(None, packet, reply_id, reply_params, retry, timeout, optional)
+            guard = self._guard
+            self._busy = True
+            loop = task.get_loop()
+            guard._owner = asyncio.current_task(loop)
+            try:
+                return await self._execute(txn, loop)
+            except asyncio.CancelledError:
+                if txn.attempts:  # it reached the wire: the actor finishes it
+                    self._queue.appendleft(txn)
+                raise
+            except TransportError as exc:
+                self._fail(exc)
+                raise
+            finally:
+                self._busy = False
+                guard._owner = task
+                if self._queue or self._closing or self._failure is not None:
+                    self._wake()
         future: asyncio.Future[StatusPacket | None] = task.get_loop().create_future()
         self._queue.append(
             Transaction(future, packet, reply_id, reply_params, retry, timeout, optional)
@@ -239,30 +277,6 @@ class Bus(BusOperations, TransactionRunner):
         if not self._busy:
             self._wake()
         return await future
-
-    async def _run_here(self, txn: Transaction) -> StatusPacket | None:
-        """The fast path: run ``txn`` in the calling task while the bus is marked busy (so
-        others queue behind it) and the guard names this task as the owner. A caller
-        cancelled once its request reached the wire hands the rest of the transaction to the
-        actor, which finishes it (the attempt on the wire, then any retries) as it finishes a
-        queued one whose caller went away."""
-        guard = self._guard
-        self._busy = True
-        guard._owner = asyncio.current_task()
-        try:
-            return await self._execute(txn, asyncio.get_running_loop())
-        except asyncio.CancelledError:
-            if txn.attempts:  # it reached the wire: the actor finishes it
-                self._queue.appendleft(txn)
-            raise
-        except TransportError as exc:
-            self._fail(exc)
-            raise
-        finally:
-            self._busy = False
-            guard._owner = self._task
-            if self._queue or self._closing or self._failure is not None:
-                self._wake()
 
     def _refusal(self) -> BusClosed:
         if self._failure is not None:

@@ -34,6 +34,24 @@ def _check_id(servo_id: int, *, broadcast: bool) -> None:
         raise ValueError(f"servo id {servo_id} outside {allowed}")
 
 
+_READ_REQUESTS: dict[tuple[int, int, int], bytes] = {}
+"""Encoded READ requests by (id, address, count), checked once: a control loop reads the same
+few registers of the same servos over and over."""
+_READ_CACHE_SIZE = 4096
+
+
+def _read_request(servo_id: int, address: int, count: int) -> bytes:
+    """The READ packet, after checking its id and range (``ValueError``); cached."""
+    _check_id(servo_id, broadcast=False)
+    if not (0 <= address <= 0xFF and 1 <= count <= MAX_PARAMS and address + count <= 0x100):
+        raise ValueError(f"read of {count} bytes at address {address} is out of range")
+    packet = encode_instruction(servo_id, Instruction.READ, bytes((address, count)))
+    if len(_READ_REQUESTS) >= _READ_CACHE_SIZE:
+        _READ_REQUESTS.clear()
+    _READ_REQUESTS[servo_id, address, count] = packet
+    return packet
+
+
 class BusOperations(abc.ABC):
     """The servo-level operations of :class:`hexa.bus.Bus`."""
 
@@ -127,15 +145,14 @@ class BusOperations(abc.ABC):
 
         Raises :class:`ConfigError` if the servo's Status Return Level is 0 (no READ reply).
         """
-        _check_id(servo_id, broadcast=False)
-        if not (0 <= address <= 0xFF and 1 <= count <= MAX_PARAMS and address + count <= 0x100):
-            raise ValueError(f"read of {count} bytes at address {address} is out of range")
-        if not self.replies(servo_id, Instruction.READ):
+        packet = _READ_REQUESTS.get((servo_id, address, count))
+        if packet is None:
+            packet = _read_request(servo_id, address, count)
+        if self.status_return_level(servo_id) < 1:  # what replies() says of a READ
             raise ConfigError(
                 f"servo {servo_id}: Status Return Level 0 returns nothing to READ",
                 field="status_return_level",
             )
-        packet = encode_instruction(servo_id, Instruction.READ, bytes((address, count)))
         status = await self.transact(packet, servo_id, count)
         assert status is not None
         return self._checked(status, raise_on_error).params

@@ -11,7 +11,7 @@ from hexa.bus.retry import RetryPolicy
 from hexa.bus.stats import StatsRecorder
 from hexa.bus.timing import Timing, wire_time
 from hexa.errors import BusTimeout, CorruptReply
-from hexa.protocol.packet import PacketParser, StatusPacket
+from hexa.protocol.packet import HEADER, OVERHEAD, PacketParser, StatusPacket, checksum
 from hexa.transports.base import Transport
 
 LATE_REPLY_WINDOW = 2.0
@@ -148,8 +148,21 @@ class TransactionRunner(abc.ABC):
         timeout = txn.timeout_s
         while True:
             if not txn.on_wire:
-                await self._attempt(txn, loop)
-            outcome, status = await self._receive(txn, loop)
+                if (self._late and reply_id in self._late) or (
+                    reply_id is None and self._queued_until > loop.time()
+                ):
+                    await self._clear_way(txn, loop)
+                self._write_attempt(txn, loop)
+            if reply_id is not None and not txn.echo_left:
+                # the usual reply: the whole status packet in the first read
+                data = await self._transport.read(txn.deadline)
+                status = self._whole_reply(txn, data)
+                if status is not None:
+                    outcome = _OK
+                else:
+                    outcome, status = await self._receive(txn, loop, data)
+            else:
+                outcome, status = await self._receive(txn, loop)
             txn.on_wire = False
             attempts = txn.attempts
             if (outcome != _OK or attempts > 1) and reply_id is not None:
@@ -182,20 +195,26 @@ class TransactionRunner(abc.ABC):
             raise CorruptReply(reply_id, txn.attempts)
         raise BusTimeout(reply_id, timeout, txn.attempts)
 
-    async def _attempt(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
-        """Write one attempt of ``txn`` (after waiting out a late reply it could be taken
-        for) and note what its reply phase needs."""
-        transport = self._transport  # the guard is for others: this task holds the bus
-        packet = txn.packet
+    async def _clear_way(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
+        """Before an attempt: wait out a late reply it could be taken for, or (a reply-less
+        request) the reply-less request still queued ahead of it."""
         if self._late and txn.reply_id in self._late:
             await self._outwait_late_reply(txn, loop)
         queued = self._queued_until
         if txn.reply_id is None and queued > loop.time():
             await asyncio.sleep(queued - loop.time())  # one reply-less request queued at most
+
+    def _write_attempt(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
+        """Write one attempt of ``txn`` and note what its reply phase needs."""
+        transport = self._transport  # the guard is for others: this task holds the bus
+        packet = txn.packet
+        parser = self._parser
         transport.reset_input()
-        self._parser.clear()
+        if len(parser):
+            parser.clear()
         transport.write(packet)
         start = loop.time()
+        queued = self._queued_until
         if queued > start:  # it goes on the wire once the queued bytes are out
             start = queued
         self._attempt_start = start
@@ -204,17 +223,37 @@ class TransactionRunner(abc.ABC):
         txn.on_wire = True
         txn.echo_left = len(packet) if self.echo else 0
         txn.bad_length = False
-        txn.corrupt_before = self._parser.corrupt
+        txn.corrupt_before = parser.corrupt
         if txn.reply_id is None:
-            txn.deadline = start + wire_time(len(packet), self._transport.baudrate)
+            txn.deadline = start + wire_time(len(packet), transport.baudrate)
         else:
             txn.deadline = start + txn.timeout_s
 
+    def _whole_reply(self, txn: Transaction, data: bytes) -> StatusPacket | None:
+        """``data`` as the awaited status packet when it is exactly that, whole and valid,
+        with nothing else before it (the usual reply: one read); else ``None`` and the
+        incremental parser decides. The parser would return the same packet."""
+        params = txn.reply_params
+        if (
+            len(data) != params + OVERHEAD
+            or data[0] != 0xFF
+            or data[1] != 0xFF
+            or data[2] != txn.reply_id
+            or data[3] != params + 2
+            or len(self._parser)
+            or data.find(HEADER, 2) >= 0  # a packet could start inside: the parser's call
+            or checksum(data[2:-1]) != data[-1]
+        ):
+            return None
+        self._rec.bytes_rx += len(data)
+        return StatusPacket(data[2], data[4], data[5:-1])
+
     async def _receive(
-        self, txn: Transaction, loop: asyncio.AbstractEventLoop
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop, first: bytes | None = None
     ) -> tuple[int, StatusPacket | None]:
-        """The reply phase of the attempt on the wire; every step is kept in ``txn``, so a
-        cancellation between two reads loses nothing."""
+        """The reply phase of the attempt on the wire, starting with ``first`` (bytes already
+        read, if any); every step is kept in ``txn``, so a cancellation between two reads
+        loses nothing."""
         if txn.reply_id is None:
             if self._transport.queues_writes and not self.echo:
                 self._queued_until = txn.deadline  # nothing answers it: leave it queued
@@ -224,7 +263,10 @@ class TransactionRunner(abc.ABC):
         read, parser, rec = self._transport.read, self._parser, self._rec
         deadline = txn.deadline
         while True:
-            data = await read(deadline)
+            if first is None:
+                data = await read(deadline)
+            else:
+                data, first = first, None
             if not data:
                 if loop.time() < deadline:
                     continue
