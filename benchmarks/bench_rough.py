@@ -8,7 +8,8 @@ fell (checked at every tick, before any stand-down), the distance made, the late
 yaw, how it ended, and the spread (standard deviation) of the trunk's roll and pitch sampled
 every 10 ms while walking. Runs go to a process pool (``--jobs``, default 2 cores).
 
-Usage: ``.venv/bin/python benchmarks/bench_rough.py [--seeds 10] [--jobs 2] [--json FILE]``.
+Usage: ``.venv/bin/python benchmarks/bench_rough.py [--seeds 10] [--jobs 2] [--json FILE]
+[--plot FILE.png]``; ``--from FILE`` reports (and plots) a written ``--json`` without running.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "sim-rough.yaml"
-OPEN_LOOP = {
+OPEN_LOOP: dict[str, Any] = {
     "gait.name": "tripod", "gait.params": {}, "plugins.contact_detector": None,
     "plugins.leveler": None,
 }
@@ -114,6 +115,35 @@ def report(results: list[dict[str, Any]], distance: float) -> str:
     return "\n".join(lines)
 
 
+def plot(results: list[dict[str, Any]], distance: float, path: str) -> None:
+    """Per seed: traverse time (hatched: did not reach ``distance`` or fell) and the trunk's
+    roll and pitch spread, both gaits side by side."""
+    from hexa.experiments.plots import grid, save
+
+    fig, axes = grid(1, 3, 12.0, 3.6)
+    seeds = sorted({r["seed"] for r in results})
+    for i, gait in enumerate(("adaptive", "open-loop")):
+        rs = {r["seed"]: r for r in results if r["gait"] == gait}
+        if not rs:
+            continue
+        x = [s + (i - 0.5) * 0.4 for s in seeds if s in rs]
+        runs = [rs[s] for s in seeds if s in rs]
+        for ax, key, label in zip(axes[0], ("time_s", "roll_sd_deg", "pitch_sd_deg"),
+                                  ("time [s]", "roll sd [deg]", "pitch sd [deg]"), strict=True):
+            bars = ax.bar(x, [r[key] or 0 for r in runs], width=0.4, label=gait)
+            for bar, r in zip(bars, runs, strict=True):
+                if not crossed(r, distance):
+                    bar.set_hatch("//")
+            ax.set_xlabel("terrain seed")
+            ax.set_ylabel(label)
+            ax.set_xticks(seeds)
+    axes[0][0].set_title(f"time to {distance} m (hatched: not reached)", fontsize=9)
+    axes[0][1].set_title("trunk roll spread", fontsize=9)
+    axes[0][2].set_title("trunk pitch spread", fontsize=9)
+    axes[0][0].legend(fontsize=8)
+    save(fig, Path(path))
+
+
 def main() -> int:
     from hexa.config import load_config
 
@@ -122,17 +152,25 @@ def main() -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--gait", choices=("both", "adaptive", "open-loop"), default="both")
     parser.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    parser.add_argument("--plot", metavar="FILE", help="also draw the results as PNG")
+    parser.add_argument("--from", dest="source", metavar="FILE", help="results of a --json run")
     args = parser.parse_args()
     distance = load_config(CONFIG).run.distance_m or 0.0
-    labels = ("adaptive", "open-loop") if args.gait == "both" else (args.gait,)
-    jobs = [(label, seed) for seed in range(args.seeds) for label in labels]
-    start = time.monotonic()
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        results = list(pool.map(walk, jobs))
-    print(report(results, distance))
-    print(f"wall {time.monotonic() - start:.0f} s on {args.jobs} workers")
-    if args.json:
+    if args.source:
+        results = json.loads(Path(args.source).read_text("utf-8"))
+        print(report(results, distance))
+    else:
+        labels = ("adaptive", "open-loop") if args.gait == "both" else (args.gait,)
+        jobs = [(label, seed) for seed in range(args.seeds) for label in labels]
+        start = time.monotonic()
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            results = list(pool.map(walk, jobs))
+        print(report(results, distance))
+        print(f"wall {time.monotonic() - start:.0f} s on {args.jobs} workers")
+    if args.json and not args.source:
         Path(args.json).write_text(json.dumps(results, indent=1), "utf-8")
+    if args.plot:
+        plot(results, distance, args.plot)
     return 0
 
 
