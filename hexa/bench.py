@@ -4,7 +4,8 @@ the wire floor, the twin's real-time factor, and the bus actor's CPU use.
 Every function measures in one run and returns plain figures (microseconds, ratios); nothing
 here asserts a target. Real ports run on :func:`realtime_loop`: asyncio's default epoll
 selector rounds every timeout up to a whole millisecond, which stretches the bus's sub-ms
-waits (a SYNC WRITE's wire time) to 1 ms and more; ``select(2)`` keeps microseconds.
+waits (a SYNC WRITE's wire time) to 1 ms and more; :class:`RealtimeSelector` waits finite
+timeouts in ``select(2)``, which keeps microseconds.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import os
+import select
 import selectors
 import signal
 import statistics
@@ -38,9 +40,28 @@ TRIPOD_SWING = ("lf", "rm", "lr")
 PENTAPOD_SWING = ("lf",)
 
 
+class RealtimeSelector(selectors.EpollSelector):
+    """epoll for readiness, select(2) for a finite wait: ``epoll_wait`` counts whole
+    milliseconds (a 350 µs timer would fire after 1 ms), so a positive timeout is waited in
+    ``select`` on the epoll descriptor itself, which keeps microseconds, and the events are
+    then taken with a zero-timeout ``epoll_wait``. Cheaper per loop iteration than a plain
+    :class:`selectors.SelectSelector` (no fd sets rebuilt on every call)."""
+
+    def select(self, timeout: float | None = None) -> list[tuple[selectors.SelectorKey, int]]:
+        if timeout is not None and timeout > 0:
+            try:
+                readable, _, _ = select.select([self.fileno()], [], [], timeout)
+            except InterruptedError:
+                return []
+            if not readable:
+                return []
+            timeout = 0
+        return super().select(timeout)
+
+
 def realtime_loop() -> asyncio.AbstractEventLoop:
     """An asyncio loop for a real serial bus whose timers keep microseconds (see above)."""
-    return asyncio.SelectorEventLoop(selectors.SelectSelector())
+    return asyncio.SelectorEventLoop(RealtimeSelector())
 
 
 def run_realtime(main: Awaitable[T]) -> T:

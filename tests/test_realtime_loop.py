@@ -1,0 +1,52 @@
+"""The realtime loop's selector: epoll for readiness, select(2) for a finite wait."""
+
+from __future__ import annotations
+
+import asyncio
+import os
+import selectors
+
+from hexa.bench import RealtimeSelector, run_realtime
+
+
+def test_events_come_back_for_a_finite_zero_and_endless_wait() -> None:
+    r, w = os.pipe()
+    try:
+        with RealtimeSelector() as selector:
+            selector.register(r, selectors.EVENT_READ, "pipe")
+            assert selector.select(0) == []
+            assert selector.select(0.0005) == []  # nothing to read: the wait times out
+            os.write(w, b"x")
+            for timeout in (0.0005, 0, None):
+                ((key, events),) = selector.select(timeout)
+                assert (key.data, events) == ("pipe", selectors.EVENT_READ)
+    finally:
+        os.close(r)
+        os.close(w)
+
+
+def test_the_loop_fires_sub_millisecond_timers_in_order_and_wakes_on_a_descriptor() -> None:
+    async def main() -> list[str]:
+        loop = asyncio.get_running_loop()
+        order: list[str] = []
+        r, w = os.pipe()
+        readable: asyncio.Future[bytes] = loop.create_future()
+
+        def on_readable() -> None:
+            if not readable.done():
+                readable.set_result(os.read(r, 1))
+
+        loop.add_reader(r, on_readable)
+        try:
+            loop.call_later(0.0003, order.append, "300us")
+            loop.call_later(0.0001, order.append, "100us")
+            await asyncio.sleep(0.0005)
+            loop.call_soon(os.write, w, b"y")
+            assert await readable == b"y"
+        finally:
+            loop.remove_reader(r)
+            os.close(r)
+            os.close(w)
+        return order
+
+    assert run_realtime(main()) == ["100us", "300us"]
