@@ -34,6 +34,8 @@ def _check_id(servo_id: int, *, broadcast: bool) -> None:
         raise ValueError(f"servo id {servo_id} outside {allowed}")
 
 
+_NOTED = frozenset({"STATUS_RETURN_LEVEL", "RETURN_DELAY_TIME"})
+"""Registers whose writes change what the bus assumes of a servo (see ``_note_write``)."""
 _READ_REQUESTS: dict[tuple[int, int, int], bytes] = {}
 """Encoded READ requests by (id, address, count), checked once: a control loop reads the same
 few registers of the same servos over and over."""
@@ -282,10 +284,26 @@ class BusOperations(abc.ABC):
     async def sync_write(self, register: Register | str, values: Mapping[int, int]) -> None:
         """SYNC WRITE ``values[id]`` to ``register`` of each servo in one broadcast packet."""
         reg = self.register(register)
-        encoded = {sid: self._writable(reg, v)[1] for sid, v in values.items()}
-        await self.sync_write_bytes(reg.address, encoded)
-        for servo_id, value in values.items():
-            self._note_write(servo_id, reg, value)
+        if not values:
+            return
+        if not reg.writable:
+            raise ValueError(f"{reg.name} is read-only")
+        low, high, size = reg.minimum, reg.maximum, reg.size
+        params = bytearray((reg.address, size))
+        for servo_id, value in values.items():  # checked and encoded in one pass
+            if not low <= value <= high:
+                reg.check(value)
+            if not 0 <= servo_id <= MAX_ID:
+                _check_id(servo_id, broadcast=False)
+            params.append(servo_id)
+            params += value.to_bytes(size, "little")
+        if len(params) > MAX_PARAMS:
+            raise ValueError(f"SYNC WRITE of {len(values)} servos exceeds {MAX_PARAMS} parameters")
+        packet = encode_instruction(BROADCAST_ID, Instruction.SYNC_WRITE, params)
+        await self.transact(packet, None, 0)
+        if reg.name in _NOTED:
+            for servo_id, value in values.items():
+                self._note_write(servo_id, reg, value)
 
 
 __all__ = ["BusOperations", "raise_for_error"]
