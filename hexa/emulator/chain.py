@@ -55,7 +55,7 @@ class _Index:
     servo's id, baud rate or shaft changes (:class:`~hexa.emulator.servo.Identity`)."""
 
     __slots__ = ("advancers", "by_id", "epoch", "file", "file_shaft", "listening", "refreshers",
-                 "row_of_id", "shafts")
+                 "row_of_id", "servo_refreshers", "shafts")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
@@ -71,6 +71,11 @@ class _Index:
         self.refreshers = [shaft.refresh for shaft in self.shafts]
         self.advancers = [getattr(shaft, "advance", shaft.refresh) for shaft in self.shafts]
         """Before a SYNC WRITE (no reply): a model's lighter ``advance`` where it has one."""
+        self.servo_refreshers: list[Any] = [getattr(s, "refresh_servo", None) for s in self.shafts]
+        """Before a frame one servo answers: ``refresh_servo(servo, now)`` where a model has
+        it (empty when none has)."""
+        if not any(self.servo_refreshers):
+            self.servo_refreshers = []
         self.file: RegisterFile | None = None
         """The register file holding every listener's memory, when there is one and the
         listeners' ids are distinct: SYNC WRITEs of set points then take the vectorised path."""
@@ -172,8 +177,11 @@ class ServoChain:
                 continue
             else:
                 targets = index.listening
-            for refresh in index.refreshers:
-                refresh(now)
+            if len(targets) == 1 and index.servo_refreshers:
+                self._refresh_for(index, targets[0], now)
+            else:
+                for refresh in index.refreshers:
+                    refresh(now)
             for servo in targets:
                 servo_id = servo.id
                 status = servo.handle(frame, now)
@@ -185,6 +193,20 @@ class ServoChain:
                 if reply is not None:
                     replies.append(reply)
         return replies
+
+    @staticmethod
+    def _refresh_for(index: _Index, target: EmulatedServo, now: float) -> None:
+        """Before a frame only ``target`` answers: its shaft brings just ``target``'s registers
+        up to date where the model can (``refresh_servo``); every other shaft advances."""
+        for shaft, advance, refresh_servo in zip(
+            index.shafts, index.advancers, index.servo_refreshers, strict=True
+        ):
+            if shaft is target.shaft and refresh_servo is not None:
+                refresh_servo(target, now)
+            elif shaft is target.shaft:
+                shaft.refresh(now)
+            else:
+                advance(now)
 
     def _current_index(self) -> _Index:
         index = self._index

@@ -355,6 +355,26 @@ class AX12Bank:
             block[:, 7] = temperature
         return block
 
+    def status_words(self, i: int, position: float, speed: float) -> tuple[int, int, int]:
+        """Present Position, Speed and Load words of servo ``i`` alone — :meth:`status_block`'s
+        first six bytes of its row, with the same operations on plain floats (so the same
+        words); for reading one servo without computing every row."""
+        load = speed / self.no_load
+        load *= float(self._driven[i])
+        load = float(self.duty[i]) - load
+        load = min(max(load, -1.0), 1.0) * FULL_SCALE
+        words = []
+        for value in (max(position, 0.0), speed * (1.0 / SPEED_UNIT_TICKS), load):
+            negative = value < 0.0
+            magnitude = min(float(round(abs(value))), FULL_SCALE)
+            words.append(int(magnitude + (DIRECTION_BIT if negative else 0.0)))
+        return words[0], words[1], words[2]
+
+    def moving_one(self, i: int, speed: float) -> bool:
+        """:meth:`moving` of servo ``i`` alone."""
+        travelling = bool(self.setpoint[i] != self.goal[i]) and bool(self.enabled[i])
+        return travelling or abs(speed) > MOVING_THRESHOLD
+
     def moving(self, speed: F64) -> NDArray[np.bool_]:
         """The Moving register: the shaft turns, or the set point is still travelling.
         The array is reused by the next call."""

@@ -16,6 +16,7 @@ offers a loopback transport plus the ``advance`` callback for
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 
 from hexa.config.robot import RobotDescription
@@ -24,10 +25,20 @@ from hexa.emulator.chain import ServoChain
 from hexa.emulator.registers import StoredGoals
 from hexa.emulator.servo import EmulatedServo
 from hexa.protocol.control_table import register_from_baud
-from hexa.servo.shaft import GOAL_ADDRESS, StatusPublisher, load_goals
+from hexa.servo.shaft import (
+    GOAL_ADDRESS,
+    MOVING_ADDRESS,
+    STATUS_START,
+    VOLTAGE_ADDRESS,
+    StatusPublisher,
+    load_goals,
+)
 from hexa.sim.terrain import Terrain
 from hexa.sim.world import World
 from hexa.transports.loopback import LoopbackTransport
+
+_WORDS = struct.Struct("<HHH")
+"""Present Position, Speed and Load: three little-endian words from address 36."""
 
 
 class TwinShaft:
@@ -40,7 +51,10 @@ class TwinShaft:
         self.servos = servos
         self._index = {id(s): i for i, s in enumerate(servos)}
         self._publisher = StatusPublisher(servos, world.bank)
-        self._published = self._judged = -1
+        self._published = self._judged = self._rows_at = -1
+        self._fresh: set[int] = set()
+        """Rows whose present registers :meth:`refresh_servo` wrote at physics step
+        ``_rows_at``."""
         for i, servo in enumerate(servos):
             servo.shaft = self
             world.bank.load(i, servo.memory)
@@ -59,6 +73,29 @@ class TwinShaft:
         world.advance_to(now)
         if world.steps != self._published:
             self.publish()
+
+    def refresh_servo(self, servo: EmulatedServo, now: float) -> None:
+        """:meth:`refresh` for a frame addressed to ``servo`` alone: step to ``now``, bring
+        the error state's inputs up to date, and only ``servo``'s present registers (Present
+        Position, Speed, Load, Moving) — the others wait until they are asked for."""
+        world = self.world
+        world.advance_to(now)
+        steps = world.steps
+        if steps != self._judged:
+            self._publisher.publish_state()
+            self._judged = steps
+        if steps != self._rows_at:
+            self._fresh.clear()
+            self._rows_at = steps
+        i = self._index.get(id(servo))
+        if i is None or i in self._fresh or steps == self._published:
+            return
+        self._fresh.add(i)
+        position, speed = world.servo_state(i)
+        bank = world.bank
+        memory = servo.memory
+        memory[STATUS_START:VOLTAGE_ADDRESS] = _WORDS.pack(*bank.status_words(i, position, speed))
+        memory[MOVING_ADDRESS] = bank.moving_one(i, speed)
 
     def advance(self, now: float) -> None:
         """Step to ``now`` for a SYNC WRITE: only the error state's inputs (temperature,

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hexa.config.robot import RobotDescription
+from hexa.config.robot import TICK_RAD, RobotDescription
 from hexa.config.sim import SimConfig
 from hexa.kinematics import BodyKinematics
 from hexa.protocol.control_table import AX12A
@@ -54,6 +54,7 @@ class World:
         self.imu = ImuBuffer(sim.imu_buffer)
         self._decimation = sim.imu_decimation
         self._q = self.data.qpos[self.rm.qpos]
+        self._qpos_start = self.rm.qpos.start or 0
         self._qd = self.data.qvel[self.rm.dof]
         self._scale = self.rm.tick_sign * TICKS_PER_RAD
         self._pos = self.rm.tick_zero.copy()
@@ -150,6 +151,14 @@ class World:
     def positions(self) -> F64:
         """Servo shaft positions [ticks, unrounded], servo order."""
         return np.asarray(self.rm.ticks(self.data.qpos), dtype=np.float64)
+
+    def servo_state(self, i: int) -> tuple[float, float]:
+        """Servo ``i``'s shaft position [ticks] and speed [ticks/s]: element ``i`` of
+        :meth:`positions` and :meth:`speeds`, computed alone (the same arithmetic)."""
+        rm = self.rm
+        q = float(self.data.qpos[self._qpos_start + i])
+        position = float(rm.tick_zero[i]) + float(rm.tick_sign[i]) * q / TICK_RAD
+        return position, float(self._qd[i]) * float(self._scale[i])
 
     def speeds(self) -> F64:
         """Servo shaft speeds [ticks/s], + toward larger ticks."""
