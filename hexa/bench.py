@@ -203,10 +203,43 @@ def _read_floor_us(baudrate: int, return_delay_s: float = 0.0) -> float:
 # -- the control step against the wire floor ------------------------------------------------
 
 
+EMULATOR_PRIORITY = 10
+"""SCHED_FIFO priority of the benchmarks' emulator (see :func:`pty_emulator`)."""
+
+
+class EmulatorLink(str):
+    """The link path of a benchmark's emulator, and how it is scheduled (``scheduling``)."""
+
+    scheduling = "normal"
+
+
+def prioritise(pid: int, priority: int = EMULATOR_PRIORITY) -> str:
+    """Put every thread of process ``pid`` under SCHED_FIFO at ``priority``; what it got:
+    ``"SCHED_FIFO <priority>"``, or ``"normal"`` where that is not permitted or supported."""
+    policy = getattr(os, "SCHED_FIFO", None)
+    if policy is None:
+        return "normal"
+    try:
+        for tid in os.listdir(f"/proc/{pid}/task"):
+            os.sched_setscheduler(int(tid), policy, os.sched_param(priority))
+    except (OSError, ValueError):
+        return "normal"
+    return f"SCHED_FIFO {priority}"
+
+
 @contextlib.contextmanager
-def pty_emulator(ids: str = "1-18", baudrate: int = 1_000_000) -> Iterator[str]:
+def pty_emulator(
+    ids: str = "1-18", baudrate: int = 1_000_000, *, realtime: bool = True
+) -> Iterator[EmulatorLink]:
     """``hexa emulate`` (wire-timed) in a subprocess, so its thread does not share our GIL;
-    yields the link path. Raises :class:`TransportError` when it does not come up."""
+    yields the link path. Raises :class:`TransportError` when it does not come up.
+
+    With ``realtime`` (and the privilege) its threads run under SCHED_FIFO: a servo answers
+    on its own processor, so its timing must not depend on what else the machine runs. On a
+    shared machine a normally scheduled emulator answered 110-160 µs late at the median
+    (its thread preempted or woken late), which counts against every master alike; under
+    SCHED_FIFO 9-24 µs (docs/performance.md). ``scheduling`` on the link says what it got.
+    """
     with tempfile.TemporaryDirectory(prefix="hexa-bench-") as tmp:
         link = str(Path(tmp) / "link")
         command = [sys.executable, "-m", "hexa.cli.main", "emulate", "--link", link,
@@ -219,7 +252,10 @@ def pty_emulator(ids: str = "1-18", baudrate: int = 1_000_000) -> Iterator[str]:
             if "AX-12A" not in banner:
                 error = proc.stderr.read() if proc.stderr else ""
                 raise TransportError(f"emulator did not start: {error.strip()}", port=link)
-            yield link
+            path = EmulatorLink(link)
+            if realtime:
+                path.scheduling = prioritise(proc.pid)
+            yield path
         finally:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGINT)
@@ -280,18 +316,20 @@ async def control_steps(
 
 def bench_cycle(
     gait: str = "tripod", *, count: int = 500, port: str | None = None,
-    baudrate: int = 1_000_000, warmup: int = 20,
+    baudrate: int = 1_000_000, warmup: int = 20, realtime: bool = True,
 ) -> dict[str, Any]:
     """The adaptive gait's control step on the wire-timed pty emulator (started here unless
-    ``port`` is given) against the wire floor of its bytes."""
+    ``port`` is given; ``realtime``: see :func:`pty_emulator`) against the wire floor of its
+    bytes."""
     written, femurs = swing_servos(gait)
     with contextlib.ExitStack() as stack:
-        link = port or stack.enter_context(pty_emulator("1-18", baudrate))
+        link = port or stack.enter_context(pty_emulator("1-18", baudrate, realtime=realtime))
         steps = run_realtime(control_steps(link, written, femurs, count + warmup, baudrate))
     steps.samples = steps.samples[warmup:]
     floor = step_floor_us(len(written), len(femurs), baudrate)
     return {
         "gait": gait, "count": len(steps.samples), "baudrate": baudrate,
+        "emulator": getattr(link, "scheduling", "given port"),
         "servos_written": len(written), "femurs_read": len(femurs),
         "t_con_us": steps.median_us, "t_con_p99_us": steps.p99_us, "failures": steps.failures,
         "wire_floor_us": floor, "ratio": steps.median_us / floor,
