@@ -316,24 +316,43 @@ async def control_steps(
 
 def bench_cycle(
     gait: str = "tripod", *, count: int = 500, port: str | None = None,
-    baudrate: int = 1_000_000, warmup: int = 20, realtime: bool = True,
+    baudrate: int = 1_000_000, warmup: int = 20, realtime: bool = True, rounds: int = 4,
 ) -> dict[str, Any]:
     """The adaptive gait's control step on the wire-timed pty emulator (started here unless
     ``port`` is given; ``realtime``: see :func:`pty_emulator`) against the wire floor of its
-    bytes."""
+    bytes. Two bare masters do the same steps in the same alternating blocks for reference
+    (``bare_*``: busy-polling, no framework; ``bare_async_*``: the least asyncio can do)."""
+    from hexa.bench_bare import bare_async_steps, bare_steps
+
     written, femurs = swing_servos(gait)
+    kinds = {"hexa": Latencies(), "bare": Latencies(), "bare_async": Latencies()}
+    warm = max(1, warmup // rounds)
     with contextlib.ExitStack() as stack:
         link = port or stack.enter_context(pty_emulator("1-18", baudrate, realtime=realtime))
-        steps = run_realtime(control_steps(link, written, femurs, count + warmup, baudrate))
-    steps.samples = steps.samples[warmup:]
+        for i in range(rounds):
+            n = count // rounds + (i < count % rounds) + warm
+            blocks = {  # hexa first: it sets the return delay to 0
+                "hexa": run_realtime(control_steps(link, written, femurs, n, baudrate)),
+                "bare": bare_steps(link, written, femurs, n, baudrate),
+                "bare_async": run_realtime(bare_async_steps(link, written, femurs, n, baudrate)),
+            }
+            for name, block in blocks.items():
+                kinds[name].samples += block.samples[warm:]
+                kinds[name].failures += block.failures
+    steps = kinds["hexa"]
     floor = step_floor_us(len(written), len(femurs), baudrate)
-    return {
+    figures: dict[str, Any] = {
         "gait": gait, "count": len(steps.samples), "baudrate": baudrate,
         "emulator": getattr(link, "scheduling", "given port"),
         "servos_written": len(written), "femurs_read": len(femurs),
         "t_con_us": steps.median_us, "t_con_p99_us": steps.p99_us, "failures": steps.failures,
         "wire_floor_us": floor, "ratio": steps.median_us / floor,
     }
+    for name in ("bare", "bare_async"):
+        mine = kinds[name]
+        figures |= {f"{name}_t_con_us": mine.median_us, f"{name}_ratio": mine.median_us / floor,
+                    f"{name}_failures": mine.failures}
+    return figures
 
 
 # -- the twin's real-time factor ------------------------------------------------------------

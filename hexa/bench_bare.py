@@ -4,6 +4,7 @@ They run in the same blocks as hexa and DynamixelSDK, against the same port, so 
 figures say how much of a round trip is the port and the servo behind it (the wire, the
 emulator, the pty) and how much the master: :func:`bare_reads` spins without any framework,
 :func:`bare_async_reads` sleeps in the asyncio loop as hexa does, with nothing else.
+:func:`bare_steps` and :func:`bare_async_steps` do the same for ``hexa bench cycle``'s step.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import serial
 from hexa.bench import PRESENT_POSITION, Latencies
 from hexa.errors import TransportError
 from hexa.protocol.instructions import Instruction
-from hexa.protocol.packet import OVERHEAD, encode_instruction
+from hexa.protocol.packet import BROADCAST_ID, OVERHEAD, encode_instruction
 
 
 def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
@@ -90,6 +91,7 @@ async def bare_async_reads(port: str, servo_id: int, count: int, baudrate: int) 
 
 
 _BARE_TIMEOUT_S = 0.01
+GOAL_POSITION = 30
 
 
 def _open_raw(port: str, baudrate: int) -> int:
@@ -102,3 +104,93 @@ def _open_raw(port: str, baudrate: int) -> int:
     handle.close()
     os.set_blocking(fd, False)
     return fd
+
+
+def _step_packets(written: list[int], femurs: list[int], k: int) -> tuple[bytes, list[bytes]]:
+    """Step ``k``'s SYNC WRITE of ``written`` set points (moving a tick) and femur READs."""
+    goal = (500 + k % 2).to_bytes(2, "little")
+    params = bytearray((GOAL_POSITION, 2))
+    for servo_id in written:
+        params.append(servo_id)
+        params += goal
+    sync = encode_instruction(BROADCAST_ID, Instruction.SYNC_WRITE, params)
+    reads = [encode_instruction(f, Instruction.READ, bytes((PRESENT_POSITION, 2))) for f in femurs]
+    return sync, reads
+
+
+def bare_steps(
+    port: str, written: list[int], femurs: list[int], count: int, baudrate: int
+) -> Latencies:
+    """The swing-down step of ``hexa bench cycle`` from the least a master can do: the SYNC
+    WRITE written and not waited out (the UART sends the first READ after it), each READ
+    answered by spinning on a non-blocking ``os.read``. Return delay as the servos have it
+    (the hexa block before it sets 0)."""
+    fd = _open_raw(port, baudrate)
+    out = Latencies()
+    clock = time.perf_counter
+    try:
+        for k in range(count):
+            sync, reads = _step_packets(written, femurs, k)
+            t0 = clock()
+            os.write(fd, sync)
+            for request in reads:
+                os.write(fd, request)
+                reply, give_up = b"", clock() + _BARE_TIMEOUT_S
+                while len(reply) < OVERHEAD + 2 and clock() < give_up:
+                    with contextlib.suppress(BlockingIOError):
+                        reply += os.read(fd, 64)
+                if len(reply) < OVERHEAD + 2:
+                    break
+            else:
+                out.samples.append(clock() - t0)
+                continue
+            out.failures += 1
+    finally:
+        os.close(fd)
+    return out
+
+
+async def bare_async_steps(
+    port: str, written: list[int], femurs: list[int], count: int, baudrate: int
+) -> Latencies:
+    """The same steps from the least an asyncio master can do (as :func:`bare_async_reads`:
+    one reader callback, one future and one timer per wait)."""
+    fd = _open_raw(port, baudrate)
+    loop = asyncio.get_running_loop()
+    received = bytearray()
+    waiter: list[asyncio.Future[None]] = []
+
+    def on_readable() -> None:
+        with contextlib.suppress(BlockingIOError):
+            received.extend(os.read(fd, 64))
+        if waiter and not waiter[0].done():
+            waiter[0].set_result(None)
+
+    out = Latencies()
+    clock = time.perf_counter
+    loop.add_reader(fd, on_readable)
+    try:
+        for k in range(count):
+            sync, reads = _step_packets(written, femurs, k)
+            t0 = clock()
+            os.write(fd, sync)
+            for request in reads:
+                received.clear()
+                deadline = loop.time() + _BARE_TIMEOUT_S
+                os.write(fd, request)
+                while len(received) < OVERHEAD + 2 and loop.time() < deadline:
+                    future = loop.create_future()
+                    waiter[:] = [future]
+                    timer = loop.call_at(deadline, future.cancel)
+                    with contextlib.suppress(asyncio.CancelledError):
+                        await future
+                    timer.cancel()
+                if len(received) < OVERHEAD + 2:
+                    out.failures += 1
+                    break
+            else:
+                out.samples.append(clock() - t0)
+    finally:
+        loop.remove_reader(fd)
+        os.close(fd)
+    return out

@@ -58,6 +58,9 @@ def test_bench_cycle_json_on_a_given_port(link: str, capsys: pytest.CaptureFixtu
     assert f["wire_floor_us"] == pytest.approx(330.0)
     assert f["ratio"] == pytest.approx(f["t_con_us"] / f["wire_floor_us"])
     assert f["count"] == 10 and f["t_con_p99_us"] >= f["t_con_us"] > 0
+    for master in ("bare", "bare_async"):  # the reference masters ran in the same blocks
+        assert f[f"{master}_failures"] == 0 and f[f"{master}_t_con_us"] > 0
+        assert f[f"{master}_ratio"] == pytest.approx(f[f"{master}_t_con_us"] / 330.0)
 
 
 def test_bench_cycle_starts_its_own_emulator(capsys: pytest.CaptureFixture[str]) -> None:
