@@ -69,21 +69,26 @@ class RegisterFile:
             row = row_of_id[params[k]]
             if row < 0:
                 continue
-            goal = params[k + 1] | params[k + 2] << 8
+            low, high = params[k + 1], params[k + 2]
+            goal = low | high << 8
             base = row * size
             cw = buffer[base + 6] | buffer[base + 7] << 8
             ccw = buffer[base + 8] | buffer[base + 9] << 8
-            wheel = cw == ccw == 0
-            if goal > _GOAL_MAX or not (wheel or cw <= goal <= ccw):
-                continue
+            wheel = False
+            if not (goal <= _GOAL_MAX and cw <= goal <= ccw):  # the usual case passes here
+                wheel = cw == ccw == 0
+                if goal > _GOAL_MAX or not wheel:
+                    continue
             if length == 4:
                 speed = params[k + 3] | params[k + 4] << 8
-                if speed > (_WHEEL_SPEED_MAX if wheel else _SPEED_MAX):
+                if speed > _SPEED_MAX and (speed > _WHEEL_SPEED_MAX or not cw == ccw == 0):
                     continue
-                buffer[base + _GOAL : base + _GOAL + 4] = params[k + 1 : k + 5]
+                buffer[base + _GOAL + 2] = params[k + 3]
+                buffer[base + _GOAL + 3] = params[k + 4]
             else:
-                buffer[base + _GOAL : base + _GOAL + 2] = params[k + 1 : k + 3]
                 speed = buffer[base + _GOAL + 2] | buffer[base + _GOAL + 3] << 8
+            buffer[base + _GOAL] = low
+            buffer[base + _GOAL + 1] = high
             rows.append(row)
             goals.append(goal)
             speeds.append(speed)

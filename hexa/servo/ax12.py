@@ -199,10 +199,10 @@ class AX12Bank:
         speed cap, and so no set-point profiling, changes on the way); returns False with
         nothing changed otherwise, for the caller to load servo by servo."""
         goal_words, speed_words = self._goal_word, self._speed_word
-        wheel = self.wheel if self._any_wheel else None
-        for i, speed in zip(rows, speeds, strict=True):
-            if speed_words[i] != speed or (wheel is not None and wheel[i]):
-                return False  # (a speed word of -1: never loaded)
+        if [speed_words[i] for i in rows] != list(speeds):
+            return False  # (a speed word of -1: never loaded)
+        if self._any_wheel and any(self.wheel[i] for i in rows):
+            return False
         goal, limits = self.goal, self._limits
         for i, g in zip(rows, goals, strict=True):
             if goal_words[i] != g:
