@@ -126,7 +126,47 @@ def load_goals(
     return bank.load_goals(rows, goals, speeds)
 
 
-class DynamicShaft:
+class BankSyncWrites:
+    """SYNC WRITE handling for a shaft model over an :class:`AX12Bank` whose rows are its
+    servos (``servos``, ``_index``: ``id(servo)`` → row): the set points of every servo that
+    took the packet go to the bank in one call; anything else servo by servo (``on_write``)."""
+
+    servos: list[EmulatedServo]
+    _index: dict[int, int]
+
+    @property
+    def sync_bank(self) -> AX12Bank:
+        raise NotImplementedError
+
+    def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
+        raise NotImplementedError
+
+    def _before_sync_write(self, now: float) -> None:
+        """Bring the model to ``now`` first, if it needs to."""
+
+    def on_sync_write(
+        self, servos: Sequence[EmulatedServo], address: int, length: int, now: float
+    ) -> None:
+        """:meth:`on_write` of every servo that took one SYNC WRITE, set points at once."""
+        self._before_sync_write(now)
+        if address == GOAL_ADDRESS and length in (2, 4) and load_goals(
+            self.sync_bank, self._index, servos
+        ):
+            return
+        for servo in servos:
+            self.on_write(servo, address, length, now)
+
+    def on_sync_write_rows(self, stored: StoredGoals, address: int, length: int,
+                           now: float) -> None:
+        """:meth:`on_sync_write` given what :meth:`RegisterFile.store_goals` stored: register
+        rows (= bank rows), their Goal Position and Moving Speed words."""
+        self._before_sync_write(now)
+        if not self.sync_bank.load_goals(*stored):
+            for i in sorted(stored[0]):
+                self.on_write(self.servos[i], address, length, now)
+
+
+class DynamicShaft(BankSyncWrites):
     """Each servo integrates the AX-12A law against a nominal load inertia, 1 DOF, no gravity.
 
     The standalone emulator's physical model: the same controller and motor as the twin
@@ -195,26 +235,12 @@ class DynamicShaft:
             self.bank.hold(i, self.position[i])
             self._update_damping()
 
-    def on_sync_write(
-        self, servos: Sequence[EmulatedServo], address: int, length: int, now: float
-    ) -> None:
-        """:meth:`on_write` of every servo that took one SYNC WRITE, set points in one call."""
-        self.advance(now)
-        if address == GOAL_ADDRESS and length in (2, 4) and load_goals(
-            self.bank, self._index, servos
-        ):
-            return
-        for servo in servos:
-            self.on_write(servo, address, length, now)
+    @property
+    def sync_bank(self) -> AX12Bank:
+        return self.bank
 
-    def on_sync_write_rows(self, stored: StoredGoals, address: int, length: int,
-                           now: float) -> None:
-        """:meth:`on_sync_write` given what :meth:`RegisterFile.store_goals` stored: register
-        rows (= bank rows), their Goal Position and Moving Speed words."""
+    def _before_sync_write(self, now: float) -> None:
         self.advance(now)
-        if not self.bank.load_goals(*stored):
-            for i in sorted(stored[0]):
-                self.on_write(self.servos[i], address, length, now)
 
     def _integrate(self, steps: int) -> None:
         if self.bank.n == 1 and self.scalar:

@@ -64,14 +64,7 @@ class ImuBuffer:
 
     def record(self, t: float, quat: F64, gyro: F64, acc: F64) -> None:
         """Store one sample (copies the values)."""
-        capacity = len(self._rows)
-        index = (self._start + self._count) % capacity
-        if self._count == capacity:
-            self._start = (self._start + 1) % capacity
-            self.dropped += 1
-        else:
-            self._count += 1
-        row = self._rows[index]
+        row = self._next_row()
         row[0] = t
         row[1:5] = quat
         row[5:8] = gyro
@@ -79,6 +72,12 @@ class ImuBuffer:
 
     def record_block(self, t: float, sample: F64) -> None:
         """Store one sample given as quat, gyro and acc back to back (10 values, copied)."""
+        row = self._next_row()
+        row[0] = t
+        row[1:11] = sample
+
+    def _next_row(self) -> F64:
+        """The row the next sample goes to (the oldest when full, counted as dropped)."""
         capacity = len(self._rows)
         index = (self._start + self._count) % capacity
         if self._count == capacity:
@@ -86,9 +85,8 @@ class ImuBuffer:
             self.dropped += 1
         else:
             self._count += 1
-        row = self._rows[index]
-        row[0] = t
-        row[1:11] = sample
+        row: F64 = self._rows[index]
+        return row
 
     def clear(self) -> None:
         self._start = self._count = 0

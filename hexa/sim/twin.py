@@ -17,21 +17,19 @@ offers a loopback transport plus the ``advance`` callback for
 from __future__ import annotations
 
 import struct
-from collections.abc import Sequence
 
 from hexa.config.robot import RobotDescription
 from hexa.config.sim import SimConfig
 from hexa.emulator.chain import ServoChain
-from hexa.emulator.registers import StoredGoals
 from hexa.emulator.servo import EmulatedServo
 from hexa.protocol.control_table import register_from_baud
+from hexa.servo.ax12 import AX12Bank
 from hexa.servo.shaft import (
-    GOAL_ADDRESS,
     MOVING_ADDRESS,
     STATUS_START,
     VOLTAGE_ADDRESS,
+    BankSyncWrites,
     StatusPublisher,
-    load_goals,
 )
 from hexa.sim.terrain import Terrain
 from hexa.sim.world import World
@@ -41,7 +39,7 @@ _WORDS = struct.Struct("<HHH")
 """Present Position, Speed and Load: three little-endian words from address 36."""
 
 
-class TwinShaft:
+class TwinShaft(BankSyncWrites):
     """Moves ``servos`` (servo order of ``world``) with the world's physics."""
 
     def __init__(self, world: World, servos: list[EmulatedServo]) -> None:
@@ -116,25 +114,9 @@ class TwinShaft:
             bank.hold(i, float(self.world.positions()[i]))
             self.world.update_damping()
 
-    def on_sync_write(
-        self, servos: Sequence[EmulatedServo], address: int, length: int, now: float
-    ) -> None:
-        """:meth:`on_write` of every servo that took one SYNC WRITE; a set-point write is
-        loaded into the bank in one call (:meth:`AX12Bank.load_goals`)."""
-        if address == GOAL_ADDRESS and length in (2, 4) and load_goals(
-            self.world.bank, self._index, servos
-        ):
-            return
-        for servo in servos:
-            self.on_write(servo, address, length, now)
-
-    def on_sync_write_rows(self, stored: StoredGoals, address: int, length: int,
-                           now: float) -> None:
-        """:meth:`on_sync_write` given what :meth:`RegisterFile.store_goals` stored: register
-        rows (= bank rows), their Goal Position and Moving Speed words."""
-        if not self.world.bank.load_goals(*stored):
-            for i in sorted(stored[0]):
-                self.on_write(self.servos[i], address, length, now)
+    @property
+    def sync_bank(self) -> AX12Bank:
+        return self.world.bank
 
 
 class Twin:
