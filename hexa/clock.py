@@ -25,10 +25,23 @@ def is_virtual() -> bool:
 
 
 async def sleep_until(deadline: float) -> None:
-    """Sleep until the loop clock reaches ``deadline`` (returns at once if it has)."""
-    delay = deadline - now()
-    if delay > 0:
-        await asyncio.sleep(delay)
+    """Sleep until the loop clock reaches ``deadline`` (returns at once if it has).
+
+    On a virtual-time loop with nothing else due first, the clock is moved straight to the
+    instant the loop itself would wake this sleep at (``VirtualTimeLoop.jump_to``) and the
+    task only yields once: the same time and order of events, without a timer and a second
+    loop iteration.
+    """
+    loop = asyncio.get_running_loop()
+    t = loop.time()
+    delay = deadline - t
+    if delay <= 0:
+        return
+    jump = getattr(loop, "jump_to", None)
+    if jump is not None and jump(t + ((t + delay) - t)):  # what the loop's select would reach
+        await asyncio.sleep(0)
+        return
+    await asyncio.sleep(delay)
 
 
 def wall() -> float:

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import asyncio
 import time
+from typing import Any
 
 from hexa import clock
 from hexa.sim.virtual_time import VirtualTimeLoop, run_virtual
@@ -73,3 +74,34 @@ def test_real_file_descriptors_still_work() -> None:
         return await loop.run_in_executor(None, lambda: 7)
 
     assert run_virtual(main()) == 7
+
+
+def test_sleep_until_wakes_at_the_instant_a_plain_sleep_would() -> None:
+    """clock.sleep_until moves the virtual clock itself when nothing else is due: the times
+    it wakes at are those of asyncio.sleep(deadline - now), to the bit."""
+    deadlines = [0.004 * k + 1e-7 * (k % 3) for k in range(1, 40)]
+
+    async def walk(sleep_until: Any) -> list[float]:
+        seen: list[float] = []
+        for d in deadlines:
+            await sleep_until(d)
+            seen.append(asyncio.get_running_loop().time())
+        return seen
+
+    async def plain(deadline: float) -> None:
+        await asyncio.sleep(deadline - asyncio.get_running_loop().time())
+
+    assert run_virtual(walk(clock.sleep_until)) == run_virtual(walk(plain))
+
+
+def test_sleep_until_lets_earlier_timers_fire_first() -> None:
+    order: list[object] = []
+
+    async def main() -> None:
+        loop = asyncio.get_running_loop()
+        loop.call_at(0.002, order.append, "timer")
+        await clock.sleep_until(0.005)
+        order.append(loop.time())
+
+    run_virtual(main())
+    assert order == ["timer", 0.005]
