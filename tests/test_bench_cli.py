@@ -38,7 +38,8 @@ def test_wire_floor_counts_the_bytes() -> None:
     assert (len(written), len(femurs)) == (9, 3)
     # SYNC WRITE 8 + 3*9 = 35 bytes, 3 READs of 8 + 8 bytes, 10 us a byte at 1 Mbaud
     assert step_floor_us(9, 3, 1_000_000) == pytest.approx(830.0)
-    assert step_floor_us(*map(len, swing_servos("pentapod")), 1_000_000) == pytest.approx(330.0)
+    written, femurs = swing_servos("pentapod")
+    assert step_floor_us(len(written), len(femurs), 1_000_000) == pytest.approx(330.0)
 
 
 def test_bench_bus_json(link: str, capsys: pytest.CaptureFixture[str]) -> None:
