@@ -71,10 +71,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--baseline", type=Path, help="an older tree to measure alongside")
     ap.add_argument("--json", type=Path, help="write the figures here")
     ap.add_argument("--plot", type=Path, help="draw a bar chart here (PNG)")
+    ap.add_argument("--names", nargs=2, metavar=("BASELINE", "THIS"),
+                    default=("baseline", "this tree"), help="labels of the two trees")
+    ap.add_argument("--from", dest="source", type=Path,
+                    help="plot a JSON written by --json instead of measuring")
     args = ap.parse_args(argv)
-    trees = {"this tree": HERE}
+    if args.source is not None:
+        if args.plot:
+            plot(json.loads(args.source.read_text()), args.plot)
+        return 0
+    old_name, name = args.names
+    trees = {name: HERE}
     if args.baseline is not None:
-        trees = {"baseline": args.baseline.resolve(), **trees}
+        trees = {old_name: args.baseline.resolve(), **trees}
     samples: dict[str, dict[str, list[float]]] = {t: {c: [] for c in CASES} for t in trees}
     loads: list[float] = []
     for _ in range(args.rounds):
