@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from collections.abc import Callable
 from typing import Any
 
 from hexa.cli.common import ax_baud_rate
@@ -92,7 +93,18 @@ def run_bus(args: argparse.Namespace) -> int:
         f"  SDK   median {f['sdk_median_us']:7.0f} us  p99 {f['sdk_p99_us']:7.0f} us"
         f"  ({f['sdk_failures']} failed)",
         f"  ratio hexa / SDK {f['ratio']:.2f}  (target <= 0.8)",
+        *_references(f, "median_us", lambda v: f"median {v:7.0f} us  "
+                     f"= {v / f['sdk_median_us']:.2f} x SDK"),
     ])
+
+
+_REFERENCES = {"bare": "busy-polling master, no framework", "bare_async": "least asyncio master"}
+
+
+def _references(f: dict[str, Any], key: str, show: Callable[[float], str]) -> list[str]:
+    """Lines for the reference masters measured in the same run (when the JSON has them)."""
+    return [f"  reference, {label}: {show(f[f'{name}_{key}'])}"
+            for name, label in _REFERENCES.items() if f'{name}_{key}' in f]
 
 
 def run_cycle(args: argparse.Namespace) -> int:
@@ -105,6 +117,8 @@ def run_cycle(args: argparse.Namespace) -> int:
         f"{f['femurs_read']} femur READ(s), 1 Mbaud, return delay 0, {f['count']} steps:",
         f"  t_con median {f['t_con_us']:.0f} us (p99 {f['t_con_p99_us']:.0f} us), "
         f"wire floor {f['wire_floor_us']:.0f} us, ratio {f['ratio']:.2f}  (target <= 1.25)",
+        *_references(f, "t_con_us", lambda v: f"t_con median {v:.0f} us, "
+                     f"ratio {v / f['wire_floor_us']:.2f}"),
     ])
 
 
