@@ -43,8 +43,6 @@ TickListener = Callable[["Tick"], None]
 T = TypeVar("T")
 BusJob = Callable[[BusOperations], Awaitable[Any]]
 
-_SETTING_REGISTERS = frozenset({"ID", "STATUS_RETURN_LEVEL", "RETURN_DELAY_TIME"})
-"""Registers whose writes the bus notes in its per-servo settings."""
 MAX_PERIOD_SAMPLES = 100_000
 """Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
 
@@ -280,22 +278,12 @@ class ControlLoop:
         return tick
 
     async def _write_goals(self, goals: Mapping[int, int]) -> None:
-        """One SYNC WRITE of ``goals``: encoded here (range-checked against the register),
-        skipping the per-servo register lookups of ``sync_write``; a register whose writes
-        change the bus's settings still goes through ``sync_write``."""
+        """One SYNC WRITE of ``goals`` (``BusOperations.sync_write`` checks and encodes them
+        in one pass; the register is looked up once per loop)."""
         reg = self._goal
         if reg is None:
             reg = self._goal = self.bus.register(self._goal_register)
-        if reg.name in _SETTING_REGISTERS:
-            await self.bus.sync_write(reg, goals)
-            return
-        low, high, size = reg.minimum, reg.maximum, reg.size
-        data = {}
-        for sid, value in goals.items():
-            if not low <= value <= high:
-                reg.check(value)
-            data[sid] = value.to_bytes(size, "little")
-        await self.bus.sync_write_bytes(reg.address, data)
+        await self.bus.sync_write(reg, goals)
 
     async def _read(self, sid: int) -> int | None:
         try:
