@@ -203,12 +203,17 @@ class AX12Bank:
             return False  # (a speed word of -1: never loaded)
         if self._any_wheel and any(self.wheel[i] for i in rows):
             return False
-        goal, limits = self.goal, self._limits
+        limits = self._limits
+        changed: list[int] = []
+        values: list[float] = []
         for i, g in zip(rows, goals, strict=True):
             if goal_words[i] != g:
                 goal_words[i] = g
                 low, high = limits[i]
-                goal[i] = min(max(g, low), high)
+                changed.append(i)
+                values.append(min(max(g, low), high))
+        if changed:
+            self.goal[changed] = values  # one numpy assignment instead of one per servo
         if not self._profiled:
             np.copyto(self.setpoint, self.goal)
         return True
