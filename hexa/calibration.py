@@ -196,8 +196,10 @@ def write_thresholds(calibration: Calibration, path: str | Path) -> Path:
     """Write ``calibration`` as YAML to ``path`` (directories created); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    margin = calibration.setup.get("margin_ticks", MARGIN_TICKS)
     header = (
-        "# Contact thresholds from `hexa calibrate`: eps = median free-swing error + 3 ticks.\n"
+        f"# Contact thresholds from `hexa calibrate`: eps = median free-swing error + {margin:g}"
+        " ticks.\n"
         "# Valid for the setup below only; reference it as calibration.file in a config.\n"
     )
     path.write_text(header + yaml.safe_dump(calibration.as_dict(), sort_keys=False), "utf-8")

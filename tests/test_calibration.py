@@ -66,3 +66,13 @@ def test_unknown_leg_and_bad_swings_name_the_option(capsys: pytest.CaptureFixtur
         from hexa.calibration import legs_argument
 
         legs_argument(["xx"], ["lf", "rf"])
+
+
+def test_the_file_header_names_the_margin_used(tmp_path: Path) -> None:
+    from hexa.calibration import write_thresholds
+
+    cal = Calibration(setup={"margin_ticks": 4.0})
+    cal.legs["lf"] = LegCalibration("lf", (0.5, 0.5), 4.0)
+    text = write_thresholds(cal, tmp_path / "t.yaml").read_text()
+    assert "median free-swing error + 4 ticks" in text.splitlines()[0]
+    assert read_thresholds(tmp_path / "t.yaml") == {"lf": 4.5}
