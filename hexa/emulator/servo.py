@@ -289,18 +289,11 @@ class EmulatedServo:
                     self._apply(address, data, now)
                 return
 
-    def take_sync_write(self, address: int, data: bytes | None, now: float) -> None:
-        """What :meth:`handle` does with a valid SYNC WRITE, given this servo's slice ``data``
-        (``None``: the packet has none for it). The chain parses the packet once and calls
-        this on every listener; a slice that fails the write checks is ignored silently."""
-        if data is not None and not self._check_write(address, data):
-            self._apply(address, data, now)
-        self._check_shutdown()
-
     def store_sync_write(self, address: int, data: bytes) -> bool:
-        """The memory half of :meth:`take_sync_write`: check this servo's slice and store it,
-        without telling the shaft; True when stored. The chain then notifies the shafts of
-        every servo that took the packet at once and calls :meth:`check_alarms` on each."""
+        """What :meth:`handle` does with this servo's slice of a valid SYNC WRITE, less the
+        shaft: check the slice and store it (a slice that fails the checks is ignored
+        silently); True when stored. The chain parses the packet once, then tells the shafts
+        of every servo that took it at once and calls :meth:`check_alarms` on every listener."""
         if address == _GOAL and len(data) in (2, 4):  # set points: the usual SYNC WRITE
             if self._check_goal(data):
                 return False
