@@ -214,3 +214,11 @@ def test_set_points_equal_the_rounded_ticks_of_ik_or_raise_as_check_limits(
 def test_foot_from_ticks_equals_fk_of_from_ticks(name: str, a: float, b: float, c: float) -> None:
     leg = BODY.legs[name]
     assert leg.foot_from_ticks((a, b, c)) == leg.fk(leg.from_ticks((a, b, c)))
+
+
+def test_rotation_of_a_pose_asked_again_after_another_is_its_own() -> None:
+    a, b = BodyPose(roll=0.1, pitch=-0.2, yaw=0.3), BodyPose(roll=-0.4, yaw=1.0)
+    ra, rb = a.rotation(), b.rotation()
+    assert a.rotation() == ra and b.rotation() == rb and ra != rb
+    same = BodyPose(roll=0.1, pitch=-0.2, yaw=0.3)  # equal, not identical: computed afresh
+    assert same.rotation() == ra

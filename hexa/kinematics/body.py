@@ -32,15 +32,25 @@ class BodyPose:
     yaw: float = 0.0
 
     def rotation(self) -> Matrix3:
-        """The rotation matrix Rz(yaw) Ry(pitch) Rx(roll), rows first."""
+        """The rotation matrix Rz(yaw) Ry(pitch) Rx(roll), rows first.
+
+        The last pose's matrix is kept (the pose is frozen, and the cache holds it, so its
+        identity cannot be reused): a control tick asks the same pose for it several times.
+        """
+        global _last_rotation
+        last = _last_rotation
+        if last is not None and last[0] is self:
+            return last[1]
         cr, sr = math.cos(self.roll), math.sin(self.roll)
         cp, sp = math.cos(self.pitch), math.sin(self.pitch)
         cy, sy = math.cos(self.yaw), math.sin(self.yaw)
-        return (
+        r = (
             (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
             (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
             (-sp, cp * sr, cp * cr),
         )
+        _last_rotation = (self, r)
+        return r
 
     def to_world(self, p: Vec3) -> Vec3:
         """A trunk-frame point in the world frame."""
@@ -63,6 +73,10 @@ class BodyPose:
 
     def as_tuple(self) -> tuple[float, float, float, float, float, float]:
         return (self.x, self.y, self.z, self.roll, self.pitch, self.yaw)
+
+
+_last_rotation: tuple[BodyPose, Matrix3] | None = None
+"""The pose :meth:`BodyPose.rotation` was last asked, and its matrix."""
 
 
 class BodyKinematics:
