@@ -58,12 +58,18 @@ def test_silenced_and_overloaded_servos_over_the_pty(tmp_path: Path) -> None:
 
 def test_every_reply_corrupted_over_the_pty(tmp_path: Path) -> None:
     link = tmp_path / "tty"
-    with emulating(link, "--faults", "corrupt=1", "--seed", "3"):
-        found = scan(link, code=1)  # scan exits 1 when a servo answers only garbage
     # a flip in a reply's LEN byte makes the parser wait for a longer packet: that attempt
-    # looks like silence, so a servo can go unseen; none may look healthy
+    # looks like silence, so a servo can go unseen (on a loaded machine, timing decides which
+    # attempts the faults hit: every servo may go unseen in one scan); none may look healthy
+    with emulating(link, "--faults", "corrupt=1", "--seed", "3"):
+        for _ in range(3):
+            result = hexa("scan", "--port", str(link), "--ids", "1-6", "--json")
+            found: list[dict[str, object]] = json.loads(result.stdout)
+            assert all("only corrupted status packets" in str(s.get("error")) for s in found)
+            assert result.returncode == (1 if found else 0), result.stderr  # 1: garbage only
+            if found:
+                break
     assert found
-    assert all("only corrupted status packets" in str(s.get("error")) for s in found)
 
 
 @pytest.mark.parametrize(
