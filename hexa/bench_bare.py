@@ -21,6 +21,60 @@ from hexa.errors import TransportError
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import BROADCAST_ID, OVERHEAD, encode_instruction
 
+_REPLY = OVERHEAD + 2
+"""Bytes of the status packet of a 2-byte READ."""
+_BARE_TIMEOUT_S = 0.01
+GOAL_POSITION = 30
+
+
+def _spin_request(fd: int, request: bytes) -> bytes:
+    """Write ``request``, then spin on a non-blocking ``os.read`` until a READ's status
+    packet is in or the timeout passes; what came back."""
+    os.write(fd, request)
+    reply, give_up = b"", time.perf_counter() + _BARE_TIMEOUT_S
+    while len(reply) < _REPLY and time.perf_counter() < give_up:
+        with contextlib.suppress(BlockingIOError):
+            reply += os.read(fd, 64)
+    return reply
+
+
+class _AsyncPort:
+    """The least an asyncio master can do: a reader callback on the port's descriptor
+    resolves one future per wait (with a timer for its timeout); no bus, no parser."""
+
+    def __init__(self, port: str, baudrate: int) -> None:
+        self.fd = _open_raw(port, baudrate)
+        self.loop = asyncio.get_running_loop()
+        self.received = bytearray()
+        self._waiter: asyncio.Future[None] | None = None
+        self.loop.add_reader(self.fd, self._on_readable)
+
+    def _on_readable(self) -> None:
+        with contextlib.suppress(BlockingIOError):
+            self.received.extend(os.read(self.fd, 64))
+        waiter = self._waiter
+        if waiter is not None and not waiter.done():
+            waiter.set_result(None)
+
+    async def request(self, packet: bytes) -> bytearray:
+        """Write ``packet`` and sleep until a READ's status packet is in or the timeout
+        passes; what came back."""
+        loop, received = self.loop, self.received
+        received.clear()
+        deadline = loop.time() + _BARE_TIMEOUT_S
+        os.write(self.fd, packet)
+        while len(received) < _REPLY and loop.time() < deadline:
+            future = self._waiter = loop.create_future()
+            timer = loop.call_at(deadline, future.cancel)
+            with contextlib.suppress(asyncio.CancelledError):
+                await future
+            timer.cancel()
+        return received
+
+    def close(self) -> None:
+        self.loop.remove_reader(self.fd)
+        os.close(self.fd)
+
 
 def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
     """The same READs from the least a master can do: ``os.write`` the pre-encoded request,
@@ -34,12 +88,8 @@ def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies
     try:
         for _ in range(count):
             t0 = clock()
-            os.write(fd, request)
-            reply, give_up = b"", t0 + _BARE_TIMEOUT_S
-            while len(reply) < OVERHEAD + 2 and clock() < give_up:
-                with contextlib.suppress(BlockingIOError):
-                    reply += os.read(fd, 64)
-            if len(reply) < OVERHEAD + 2 or reply[2] != servo_id:
+            reply = _spin_request(fd, request)
+            if len(reply) < _REPLY or reply[2] != servo_id:
                 out.failures += 1
                 continue
             out.samples.append(clock() - t0)
@@ -49,49 +99,23 @@ def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies
 
 
 async def bare_async_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
-    """The same READs from the least an asyncio master can do: a reader callback on the
-    port's descriptor resolves one future per READ (with a timer for its timeout); no bus,
-    no parser. The floor for any master that sleeps in the event loop rather than spinning."""
+    """The same READs from the least an asyncio master can do (:class:`_AsyncPort`). The
+    floor for any master that sleeps in the event loop rather than spinning."""
     request = encode_instruction(servo_id, Instruction.READ, bytes((PRESENT_POSITION, 2)))
-    fd = _open_raw(port, baudrate)
-    loop = asyncio.get_running_loop()
-    received = bytearray()
-    waiter: list[asyncio.Future[None]] = []
-
-    def on_readable() -> None:
-        with contextlib.suppress(BlockingIOError):
-            received.extend(os.read(fd, 64))
-        if waiter and not waiter[0].done():
-            waiter[0].set_result(None)
-
+    link = _AsyncPort(port, baudrate)
     out = Latencies()
     clock = time.perf_counter
-    loop.add_reader(fd, on_readable)
     try:
         for _ in range(count):
             t0 = clock()
-            received.clear()
-            deadline = loop.time() + _BARE_TIMEOUT_S
-            os.write(fd, request)
-            while len(received) < OVERHEAD + 2 and loop.time() < deadline:
-                future = loop.create_future()
-                waiter[:] = [future]
-                timer = loop.call_at(deadline, future.cancel)
-                with contextlib.suppress(asyncio.CancelledError):
-                    await future
-                timer.cancel()
-            if len(received) < OVERHEAD + 2 or received[2] != servo_id:
+            reply = await link.request(request)
+            if len(reply) < _REPLY or reply[2] != servo_id:
                 out.failures += 1
                 continue
             out.samples.append(clock() - t0)
     finally:
-        loop.remove_reader(fd)
-        os.close(fd)
+        link.close()
     return out
-
-
-_BARE_TIMEOUT_S = 0.01
-GOAL_POSITION = 30
 
 
 def _open_raw(port: str, baudrate: int) -> int:
@@ -133,18 +157,10 @@ def bare_steps(
             sync, reads = _step_packets(written, femurs, k)
             t0 = clock()
             os.write(fd, sync)
-            for request in reads:
-                os.write(fd, request)
-                reply, give_up = b"", clock() + _BARE_TIMEOUT_S
-                while len(reply) < OVERHEAD + 2 and clock() < give_up:
-                    with contextlib.suppress(BlockingIOError):
-                        reply += os.read(fd, 64)
-                if len(reply) < OVERHEAD + 2:
-                    break
-            else:
+            if all(len(_spin_request(fd, request)) >= _REPLY for request in reads):
                 out.samples.append(clock() - t0)
-                continue
-            out.failures += 1
+            else:
+                out.failures += 1
     finally:
         os.close(fd)
     return out
@@ -153,44 +169,21 @@ def bare_steps(
 async def bare_async_steps(
     port: str, written: list[int], femurs: list[int], count: int, baudrate: int
 ) -> Latencies:
-    """The same steps from the least an asyncio master can do (as :func:`bare_async_reads`:
-    one reader callback, one future and one timer per wait)."""
-    fd = _open_raw(port, baudrate)
-    loop = asyncio.get_running_loop()
-    received = bytearray()
-    waiter: list[asyncio.Future[None]] = []
-
-    def on_readable() -> None:
-        with contextlib.suppress(BlockingIOError):
-            received.extend(os.read(fd, 64))
-        if waiter and not waiter[0].done():
-            waiter[0].set_result(None)
-
+    """The same steps from the least an asyncio master can do (:class:`_AsyncPort`)."""
+    link = _AsyncPort(port, baudrate)
     out = Latencies()
     clock = time.perf_counter
-    loop.add_reader(fd, on_readable)
     try:
         for k in range(count):
             sync, reads = _step_packets(written, femurs, k)
             t0 = clock()
-            os.write(fd, sync)
+            os.write(link.fd, sync)
             for request in reads:
-                received.clear()
-                deadline = loop.time() + _BARE_TIMEOUT_S
-                os.write(fd, request)
-                while len(received) < OVERHEAD + 2 and loop.time() < deadline:
-                    future = loop.create_future()
-                    waiter[:] = [future]
-                    timer = loop.call_at(deadline, future.cancel)
-                    with contextlib.suppress(asyncio.CancelledError):
-                        await future
-                    timer.cancel()
-                if len(received) < OVERHEAD + 2:
+                if len(await link.request(request)) < _REPLY:
                     out.failures += 1
                     break
             else:
                 out.samples.append(clock() - t0)
     finally:
-        loop.remove_reader(fd)
-        os.close(fd)
+        link.close()
     return out
