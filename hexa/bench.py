@@ -81,6 +81,13 @@ class Latencies:
     samples: list[float] = field(default_factory=list)
     failures: int = 0
 
+    def note(self, elapsed: float | None) -> None:
+        """One transaction: its round trip [s], or ``None`` when it failed."""
+        if elapsed is None:
+            self.failures += 1
+        else:
+            self.samples.append(elapsed)
+
     def percentile(self, q: float) -> float:
         """The ``q`` quantile (0..1) in microseconds; ``nan`` without samples."""
         if not self.samples:
@@ -137,10 +144,7 @@ def sdk_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
         for _ in range(count):
             t0 = clock()
             _, result, _ = packets.read2ByteTxRx(handler, servo_id, PRESENT_POSITION)
-            if result != COMM_SUCCESS:
-                out.failures += 1
-                continue
-            out.samples.append(clock() - t0)
+            out.note(clock() - t0 if result == COMM_SUCCESS else None)
     finally:
         handler.closePort()
     return out

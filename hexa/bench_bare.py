@@ -89,10 +89,7 @@ def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies
         for _ in range(count):
             t0 = clock()
             reply = _spin_request(fd, request)
-            if len(reply) < _REPLY or reply[2] != servo_id:
-                out.failures += 1
-                continue
-            out.samples.append(clock() - t0)
+            out.note(clock() - t0 if len(reply) >= _REPLY and reply[2] == servo_id else None)
     finally:
         os.close(fd)
     return out
@@ -109,10 +106,7 @@ async def bare_async_reads(port: str, servo_id: int, count: int, baudrate: int) 
         for _ in range(count):
             t0 = clock()
             reply = await link.request(request)
-            if len(reply) < _REPLY or reply[2] != servo_id:
-                out.failures += 1
-                continue
-            out.samples.append(clock() - t0)
+            out.note(clock() - t0 if len(reply) >= _REPLY and reply[2] == servo_id else None)
     finally:
         link.close()
     return out
