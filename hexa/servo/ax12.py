@@ -161,8 +161,8 @@ class AX12Bank:
             np.array_equal(self.margin_cw, self.margin_ccw)
             and np.array_equal(self._gain_cw, self._gain_ccw)
         )
-        self._driven = self.enabled.astype(np.float64)
-        self._idle = ~self.enabled
+        np.copyto(self._driven, self.enabled)  # in place: the twin's stepper holds them
+        np.logical_not(self.enabled, out=self._idle)
         self._load_motion(i, view)
 
     def _load_motion(self, i: int, view: memoryview) -> None:
@@ -199,21 +199,16 @@ class AX12Bank:
         speed cap, and so no set-point profiling, changes on the way); returns False with
         nothing changed otherwise, for the caller to load servo by servo."""
         goal_words, speed_words = self._goal_word, self._speed_word
-        if [speed_words[i] for i in rows] != list(speeds):
+        if list(map(speed_words.__getitem__, rows)) != list(speeds):
             return False  # (a speed word of -1: never loaded)
         if self._any_wheel and any(self.wheel[i] for i in rows):
             return False
-        limits = self._limits
-        changed: list[int] = []
-        values: list[float] = []
+        limits, goal = self._limits, self.goal
         for i, g in zip(rows, goals, strict=True):
             if goal_words[i] != g:
                 goal_words[i] = g
                 low, high = limits[i]
-                changed.append(i)
-                values.append(min(max(g, low), high))
-        if changed:
-            self.goal[changed] = values  # one numpy assignment instead of one per servo
+                goal[i] = min(max(g, low), high)  # (element by element beats a fancy index)
         if not self._profiled:
             np.copyto(self.setpoint, self.goal)
         return True

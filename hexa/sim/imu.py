@@ -54,13 +54,17 @@ class ImuBuffer:
         if capacity < 1:
             raise ValueError(f"capacity must be positive, got {capacity}")
         self._rows = np.zeros((capacity, _WIDTH))
-        self._start = 0
-        self._count = 0
-        self.dropped = 0
-        """Samples overwritten before being drained."""
+        self._state = np.zeros(3, dtype=np.int64)
+        """Start row, samples held, samples dropped: in one array so that the twin's compiled
+        stepper (:mod:`hexa.sim.stepper`) records into the same ring."""
 
     def __len__(self) -> int:
-        return self._count
+        return int(self._state[1])
+
+    @property
+    def dropped(self) -> int:
+        """Samples overwritten before being drained."""
+        return int(self._state[2])
 
     def record(self, t: float, quat: F64, gyro: F64, acc: F64) -> None:
         """Store one sample (copies the values)."""
@@ -79,21 +83,24 @@ class ImuBuffer:
     def _next_row(self) -> F64:
         """The row the next sample goes to (the oldest when full, counted as dropped)."""
         capacity = len(self._rows)
-        index = (self._start + self._count) % capacity
-        if self._count == capacity:
-            self._start = (self._start + 1) % capacity
-            self.dropped += 1
+        state = self._state
+        start, count = int(state[0]), int(state[1])
+        index = (start + count) % capacity
+        if count == capacity:
+            state[0] = (start + 1) % capacity
+            state[2] += 1
         else:
-            self._count += 1
+            state[1] = count + 1
         row: F64 = self._rows[index]
         return row
 
     def clear(self) -> None:
-        self._start = self._count = 0
+        self._state[:2] = 0
 
     def drain(self) -> ImuSamples:
         """Every sample recorded since the last drain, oldest first; empties the buffer."""
-        order = (self._start + np.arange(self._count)) % len(self._rows)
+        start, count = int(self._state[0]), int(self._state[1])
+        order = (start + np.arange(count)) % len(self._rows)
         rows = self._rows[order]
         self.clear()
         quat = rows[:, 1:5]

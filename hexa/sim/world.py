@@ -25,6 +25,7 @@ from hexa.servo.ax12 import TICKS_PER_RAD, AX12Bank
 from hexa.servo.shaft import HEAT_EVERY
 from hexa.sim.imu import ImuBuffer
 from hexa.sim.model import compile_model
+from hexa.sim.stepper import compiled_stepper
 from hexa.sim.terrain import Terrain, load_terrain
 
 F64 = NDArray[np.float64]
@@ -38,7 +39,12 @@ class World:
     """
 
     def __init__(
-        self, robot: RobotDescription, sim: SimConfig | None = None, terrain: Terrain | None = None
+        self,
+        robot: RobotDescription,
+        sim: SimConfig | None = None,
+        terrain: Terrain | None = None,
+        *,
+        compiled: bool = True,
     ) -> None:
         self.robot = robot
         self.sim = sim = sim or SimConfig()
@@ -67,6 +73,16 @@ class World:
         contiguous = q.stop == g.start and g.stop == a.start and a.stop - q.start == 10
         self._imu_block = self._sensordata[q.start : a.stop] if contiguous else None
         """The IMU's sensor values as one view when MuJoCo laid them out back to back."""
+        self._stepper = (
+            compiled_stepper(
+                self.model, self.data, dt=self.dt, decimation=self._decimation,
+                heat_every=HEAT_EVERY, imu_block=self._imu_block, bank=self.bank, imu=self.imu,
+                joints=(self._q, self._scale, self._zero, self._pos, self._gain),
+            )
+            if compiled
+            else None
+        )
+        """The compiled physics loop (:mod:`hexa.sim.stepper`), ``None``: steps in Python."""
         self.stance_ticks = self._stance_ticks()
         """Stance set points in servo order."""
         self.place(self.stance_ticks)
@@ -139,12 +155,28 @@ class World:
         if self.steps % HEAT_EVERY == 0:
             self.bank.heat(self.speeds(), HEAT_EVERY * self.dt)
 
+    @property
+    def compiled(self) -> bool:
+        """:meth:`advance_to` steps through the compiled loop (:mod:`hexa.sim.stepper`)."""
+        return self._stepper is not None
+
     def advance_to(self, t: float) -> None:
         """Step while the world's time is before ``t`` (it ends at most one step past)."""
         target = math.ceil(t / self.dt - 1e-9)
-        step = self.step
-        for _ in range(target - self.steps):
-            step()
+        stepper = self._stepper
+        if stepper is None:
+            step = self.step
+            for _ in range(target - self.steps):
+                step()
+            return
+        bank = self.bank
+        while self.steps < target:
+            steps = self.steps + stepper.run(
+                target - self.steps, self.steps, bank._profiled, bank._any_wheel
+            )
+            self.steps = steps
+            if steps % HEAT_EVERY == 0:
+                bank.heat(self.speeds(), HEAT_EVERY * self.dt)
 
     # -- measurements -----------------------------------------------------------------------
 
