@@ -392,6 +392,8 @@ def bench_sim(
         wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
         figures.update(sim_s=sim, wall_s=wall, cpu_s=cpu, rtf=sim / wall, rtf_cpu=sim / cpu,
                        ticks=robot.loop.ticks, fell=bool(robot.backend.fell()))
+        world = getattr(getattr(robot.backend, "twin", None), "world", None)
+        figures["stepper"] = "compiled" if getattr(world, "compiled", False) else "python"
 
     overrides: dict[str, Any] = {"gait.name": gait, "gait.t_con_ms": t_con_ms}
     if physics_dt is not None:

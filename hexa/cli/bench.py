@@ -134,7 +134,7 @@ def run_sim(args: argparse.Namespace) -> int:
     what = "standing" if args.stand else f"walking, {args.gait}"
     return _emit(args, f, [
         f"twin {what} at t_con {args.t_con_ms:g} ms: {f['sim_s']:.1f} s simulated "
-        f"in {f['wall_s']:.2f} s wall ({f['cpu_s']:.2f} s CPU)",
+        f"in {f['wall_s']:.2f} s wall ({f['cpu_s']:.2f} s CPU), {f['stepper']} physics loop",
         f"  real-time factor {f['rtf']:.1f}x wall, {f['rtf_cpu']:.1f}x per core  (target >= 20)"
         + ("  - the robot fell" if f.get("fell") else ""),
     ])
