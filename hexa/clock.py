@@ -67,8 +67,9 @@ class Ticker:
         if self.period <= 0:
             raise ValueError(f"period must be positive, got {self.period}")
 
-    async def tick(self) -> float:
-        t = now()
+    def next_deadline(self, t: float) -> float | None:
+        """Move the schedule on from loop time ``t``: the next deadline to sleep until, or
+        ``None`` when the work overran it (counted; the schedule restarts from ``t``)."""
         if self.start < 0:
             self.start = t
             self._next = t
@@ -76,7 +77,12 @@ class Ticker:
         if self._next < t:
             self.overruns += 1
             self._next = t
-        else:
-            await sleep_until(self._next)
+            return None
+        return self._next
+
+    async def tick(self) -> float:
+        deadline = self.next_deadline(now())
+        if deadline is not None:
+            await sleep_until(deadline)
         self.ticks += 1
         return self._next

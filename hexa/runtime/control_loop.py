@@ -28,7 +28,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import statistics
-from collections.abc import Awaitable, Callable, Iterable, Mapping
+from collections.abc import Awaitable, Callable, Coroutine, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -93,6 +93,8 @@ class ControlLoop:
         self._goal_register = goal_register
         self._goal: Register | None = None
         self._ticker = clock.Ticker(period_s)
+        self._jump: Callable[[float], bool] | None = None
+        """The virtual-time loop's ``jump_to`` (``None`` on a wall-clock loop)."""
         self._task: asyncio.Task[None] | None = None
         self._waiters: list[asyncio.Future[Tick]] = []
         self._reads: set[int] = set()
@@ -118,6 +120,7 @@ class ControlLoop:
         if self._task is not None:
             raise RuntimeError("a ControlLoop can be started once")
         loop = asyncio.get_running_loop()
+        self._jump = getattr(loop, "jump_to", None)
         self._task = loop.create_task(self._run(), name="hexa-control-loop")
 
     async def stop(self) -> None:
@@ -167,16 +170,19 @@ class ControlLoop:
         """
         if self._failure is not None:
             raise self._failure
-        if not self.running:
+        task = self._task
+        if task is None or task.done():
             raise RuntimeError("control loop not running")
-        self._reads.update(read)
-        waiter: asyncio.Future[Tick] = asyncio.get_running_loop().create_future()
+        if read:
+            self._reads.update(read)
+        waiter: asyncio.Future[Tick] = task.get_loop().create_future()
         self._waiters.append(waiter)
         try:
             return await waiter
-        finally:
+        except BaseException:  # cancelled: leave the others' list as it was, less this one
             if waiter in self._waiters:
                 self._waiters.remove(waiter)
+            raise
 
     async def on_bus(self, job: Callable[[BusOperations], Awaitable[T]]) -> T:
         """Run ``job(bus)`` inside the next tick, after its reads, and return its result.
@@ -219,10 +225,13 @@ class ControlLoop:
     # -- the loop -----------------------------------------------------------------------------
 
     async def _run(self) -> None:
+        loop = asyncio.get_running_loop()
         try:
             while True:
-                await self._ticker.tick()
-                await self._one_tick()
+                sleep = self._wait_deadline(loop)
+                if sleep is not None:
+                    await sleep
+                await self._one_tick(loop)
                 await asyncio.sleep(0)  # let the woken coroutines command the next tick
         except Exception as exc:  # kept for stop() and the waiters, not left in the task
             self._failure = exc
@@ -233,13 +242,54 @@ class ControlLoop:
                 if not waiter.done():
                     waiter.set_exception(exc)
 
-    async def _one_tick(self) -> None:
-        start = clock.now()
-        self._note_period(start)
+    def _wait_deadline(
+        self, loop: asyncio.AbstractEventLoop
+    ) -> Coroutine[Any, Any, None] | None:
+        """What ``await self._ticker.tick()`` does, without its coroutines: the ticker's
+        next deadline (an overrun counted), then the sleep :func:`clock.sleep_until` would
+        take. On a virtual-time loop with nothing else due the clock moves straight to the
+        instant that sleep would wake at and nothing is returned: no yield either, as the
+        loop iteration the wake-up would take runs nothing but this task. Else the sleep to
+        await is returned."""
+        ticker = self._ticker
+        t = loop.time()
+        deadline = ticker.next_deadline(t)
+        if deadline is not None:
+            delay = deadline - t
+            if delay > 0:
+                jump = self._jump
+                if jump is None or not jump(t + ((t + delay) - t)):
+                    return self._sleep_then_count(delay)
+        ticker.ticks += 1
+        return None
+
+    async def _sleep_then_count(self, delay: float) -> None:
+        await asyncio.sleep(delay)
+        self._ticker.ticks += 1
+
+    async def _one_tick(self, loop: asyncio.AbstractEventLoop) -> None:
+        start = loop.time()
+        last = self._last_start
+        if last is not None:
+            periods = self._periods
+            periods.append(start - last)
+            if len(periods) >= MAX_PERIOD_SAMPLES:
+                del periods[::2]
+        self._last_start = start
         waiters, reads = self._waiters, self._reads
         self._waiters, self._reads = [], set()
         try:
-            tick = await self._exchange(start, reads)
+            joints = self.joints
+            written = joints.changed()
+            if written:
+                await self._write_goals(written)
+                joints.mark_written(written)
+                self.writes += 1
+            positions = await self._read_all(reads) if reads else {}
+            if self._jobs:
+                await self._run_jobs()
+            tick = Tick(self.ticks, start, written, positions, loop.time())
+            self.ticks += 1
         except BaseException:
             self._waiters = waiters + self._waiters  # failed or cancelled with the others
             raise
@@ -250,19 +300,17 @@ class ControlLoop:
             for listener in tuple(self._listeners):
                 listener(tick)
 
-    async def _exchange(self, start: float, reads: set[int]) -> Tick:
-        written = self.joints.changed()
-        if written:
-            await self._write_goals(written)
-            self.joints.mark_written(written)
-            self.writes += 1
+    async def _read_all(self, reads: set[int]) -> dict[int, int]:
+        """This tick's READs, in ascending id order (a failed one left out)."""
         positions: dict[int, int] = {}
-        if reads:
-            read = self._read
-            for sid in sorted(reads):
-                value = await read(sid)
-                if value is not None:
-                    positions[sid] = value
+        read = self._read
+        for sid in sorted(reads):
+            value = await read(sid)
+            if value is not None:
+                positions[sid] = value
+        return positions
+
+    async def _run_jobs(self) -> None:
         jobs, self._jobs = self._jobs, []
         for job, future in jobs:
             if future.done():  # its caller was cancelled
@@ -273,9 +321,6 @@ class ControlLoop:
                 future.set_exception(exc)
             else:
                 future.set_result(result)
-        tick = Tick(self.ticks, start, written, positions, clock.now())
-        self.ticks += 1
-        return tick
 
     async def _write_goals(self, goals: Mapping[int, int]) -> None:
         """One SYNC WRITE of ``goals`` (``BusOperations.sync_write`` checks and encodes them
@@ -319,13 +364,6 @@ class ControlLoop:
                 message=str(exc), persistent=persistent,
             )
         )
-
-    def _note_period(self, start: float) -> None:
-        if self._last_start is not None:
-            self._periods.append(start - self._last_start)
-            if len(self._periods) >= MAX_PERIOD_SAMPLES:
-                del self._periods[::2]
-        self._last_start = start
 
     def _cancel_waiters(self) -> None:
         waiters, self._waiters = self._waiters, []

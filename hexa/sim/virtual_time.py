@@ -20,18 +20,25 @@ due before that instant — exactly what the loop itself would have done, only c
 from __future__ import annotations
 
 import asyncio
+import contextvars
 import heapq
 import selectors
+from asyncio import base_events
 from collections import deque
 from collections.abc import Callable, Coroutine
-from typing import Any, TypeVar
+from typing import Any, TypeVar, TypeVarTuple
 
 T = TypeVar("T")
+_Ts = TypeVarTuple("_Ts")
 
 Advance = Callable[[float], None]
 """Called with the new virtual time before the clock moves to it."""
 SELF_PIPE_POLL_EVERY = 64
 """Iterations between polls of the loop's wake-up pipe when it is the only descriptor."""
+# asyncio's own thresholds, as BaseEventLoop._run_once uses them
+_MIN_SCHEDULED: int = getattr(base_events, "_MIN_SCHEDULED_TIMER_HANDLES", 100)
+_MIN_CANCELLED: float = getattr(base_events, "_MIN_CANCELLED_TIMER_HANDLES_FRACTION", 0.5)
+_MAX_SELECT_TIMEOUT: float = getattr(base_events, "MAXIMUM_SELECT_TIMEOUT", 24 * 3600)
 
 
 class _VirtualSelector(selectors.DefaultSelector):
@@ -39,13 +46,15 @@ class _VirtualSelector(selectors.DefaultSelector):
         super().__init__()
         self.loop: VirtualTimeLoop | None = None
         self._skipped = 0
+        self._fds: dict[int, selectors.SelectorKey] = self._fd_to_key  # type: ignore[attr-defined]
+        """The registered descriptors (the selector's own map, read without its view)."""
 
     def only_self_pipe(self) -> bool:
         """True when no descriptor but the loop's wake-up pipe is registered."""
-        return len(self.get_map()) <= 1
+        return len(self._fds) <= 1
 
     def select(self, timeout: float | None = None) -> list[tuple[selectors.SelectorKey, int]]:
-        if timeout is not None and self.only_self_pipe():
+        if timeout is not None and len(self._fds) <= 1:
             self._skipped += 1
             if self._skipped < SELF_PIPE_POLL_EVERY:
                 if timeout > 0:
@@ -63,14 +72,40 @@ class _VirtualSelector(selectors.DefaultSelector):
         return []
 
 
+class _Handle(asyncio.Handle):
+    """A ready callback as ``call_soon`` makes it on a loop not in debug mode: the same
+    object, built without the debug lookup and the two helper calls."""
+
+    __slots__ = ()
+
+    def __init__(
+        self, callback: Callable[..., object], args: tuple[Any, ...],
+        loop: asyncio.AbstractEventLoop, context: contextvars.Context | None,
+    ) -> None:
+        self._context = contextvars.copy_context() if context is None else context
+        self._loop = loop
+        self._callback = callback
+        self._args = args
+        self._cancelled = False
+        self._repr = None
+        self._source_traceback = None
+
+
 class VirtualTimeLoop(asyncio.SelectorEventLoop):
-    """A selector event loop that keeps virtual time (see the module docstring)."""
+    """A selector event loop that keeps virtual time (see the module docstring).
+
+    Outside debug mode it runs its own ``call_soon`` and loop iteration (``_run_once``): the
+    same steps in the same order as asyncio's, with the virtual selector's common case (only
+    the wake-up pipe, not due for a poll) taken inline — fewer Python calls per iteration.
+    """
 
     virtual_time = True
     # asyncio internals this loop reads (BaseEventLoop's own attributes, typed for mypy)
     _ready: deque[asyncio.Handle]
     _scheduled: list[asyncio.TimerHandle]
     _stopping: bool
+    _closed: bool
+    _debug: bool
     _timer_cancelled_count: int
     _selector: selectors.BaseSelector
 
@@ -78,6 +113,7 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         selector = _VirtualSelector()
         super().__init__(selector)
         selector.loop = self
+        self._vselector = selector
         self._now = float(start)
         self._advance = advance
         # Timers due within this of now fire together; keep it far below any wire time.
@@ -102,7 +138,7 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         """Move the clock to ``t`` at once, from inside a callback, if the loop would get
         there next anyway: no callback ready, no timer due before ``t`` (or at it), no
         descriptor but the wake-up pipe, not stopping. Returns whether it moved."""
-        if self._ready or self._stopping or not self._selector_only_self_pipe():
+        if self._ready or self._stopping or len(self._vselector._fds) > 1:
             return False
         scheduled = self._scheduled
         while scheduled and scheduled[0].cancelled():  # as _run_once drops them
@@ -114,8 +150,69 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         return True
 
     def _selector_only_self_pipe(self) -> bool:
-        selector = self._selector
-        return isinstance(selector, _VirtualSelector) and selector.only_self_pipe()
+        return self._vselector.only_self_pipe()
+
+    def call_soon(
+        self, callback: Callable[[*_Ts], object], *args: *_Ts,
+        context: contextvars.Context | None = None,
+    ) -> asyncio.Handle:
+        if self._closed or self._debug:  # asyncio's checks and debug bookkeeping
+            return super().call_soon(callback, *args, context=context)
+        handle = _Handle(callback, args, self, context)
+        self._ready.append(handle)
+        return handle
+
+    def _run_once(self) -> None:
+        """One loop iteration: asyncio's ``BaseEventLoop._run_once`` step for step (drop
+        cancelled timers, select, due timers to the ready queue, run what was ready)."""
+        if self._debug:
+            super()._run_once()  # type: ignore[misc]
+            return
+        scheduled = self._scheduled
+        count = len(scheduled)
+        if count > _MIN_SCHEDULED and self._timer_cancelled_count / count > _MIN_CANCELLED:
+            kept = []
+            for timer in scheduled:
+                if timer._cancelled:
+                    timer._scheduled = False  # type: ignore[attr-defined]
+                else:
+                    kept.append(timer)
+            heapq.heapify(kept)
+            self._scheduled = scheduled = kept
+            self._timer_cancelled_count = 0
+        else:
+            while scheduled and scheduled[0]._cancelled:
+                self._timer_cancelled_count -= 1
+                heapq.heappop(scheduled)._scheduled = False  # type: ignore[attr-defined]
+        ready = self._ready
+        timeout: float | None = None
+        if ready or self._stopping:
+            timeout = 0
+        elif scheduled:
+            when = scheduled[0]._when  # type: ignore[attr-defined]
+            timeout = min(max(0, when - self._now), _MAX_SELECT_TIMEOUT)
+        selector = self._vselector
+        if (timeout is not None and len(selector._fds) <= 1
+                and selector._skipped + 1 < SELF_PIPE_POLL_EVERY):
+            selector._skipped += 1  # what selector.select(timeout) does in this case
+            if timeout > 0:
+                self.advance_to(self._now + timeout)
+        else:
+            self._process_events(selector.select(timeout))  # type: ignore[attr-defined]
+        end_time = self._now + self._clock_resolution
+        while scheduled:
+            timer = scheduled[0]
+            if timer._when >= end_time:  # type: ignore[attr-defined]
+                break
+            timer = heapq.heappop(scheduled)
+            timer._scheduled = False  # type: ignore[attr-defined]
+            ready.append(timer)
+        popleft = ready.popleft
+        for _ in range(len(ready)):
+            handle = popleft()
+            if not handle._cancelled:
+                handle._run()
+        handle = None  # type: ignore[assignment]  # breaks a cycle after an exception
 
 
 def run_virtual(
