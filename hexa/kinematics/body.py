@@ -156,8 +156,24 @@ class BodyKinematics:
 
     def set_points(self, feet_world: Mapping[str, Vec3], pose: BodyPose) -> dict[int, int]:
         """Rounded, limit-checked set points (servo id → tick) of each named leg for world-frame
-        feet and a trunk pose. Raises KinematicsError naming the leg, target and limit."""
-        return self.set_points_trunk(self.feet_in_trunk(feet_world, pose))
+        feet and a trunk pose. Raises KinematicsError naming the leg, target and limit.
+
+        ``set_points_trunk(feet_in_trunk(feet_world, pose))`` in one pass (the same arithmetic,
+        the same errors first): it runs at every control tick of a motion."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = pose.rotation()
+        x, y, z = pose.x, pose.y, pose.z
+        out: dict[int, int] = {}
+        legs = self.legs
+        for name, w in feet_world.items():
+            d0, d1, d2 = w[0] - x, w[1] - y, w[2] - z
+            leg = legs.get(name) or self.leg(name)
+            (a, b, c), (ta, tb, tc) = leg.servo_ids, leg.set_points(
+                (r00 * d0 + r10 * d1 + r20 * d2,
+                 r01 * d0 + r11 * d1 + r21 * d2,
+                 r02 * d0 + r12 * d1 + r22 * d2)
+            )
+            out[a], out[b], out[c] = ta, tb, tc
+        return out
 
     def set_points_trunk(self, feet_trunk: Mapping[str, Vec3]) -> dict[int, int]:
         """Rounded, limit-checked set points (servo id → tick) for trunk-frame feet."""

@@ -29,6 +29,8 @@ Vec3 = tuple[float, float, float]
 
 JOINTS = ("coxa", "femur", "tibia")
 _EPS = 1e-12
+_acos, _atan2, _cos, _sin = math.acos, math.atan2, math.cos, math.sin
+_hypot, _remainder, _sqrt, _TAU = math.hypot, math.remainder, math.sqrt, math.tau
 
 
 class JointAngles(NamedTuple):
@@ -57,7 +59,7 @@ class LegKinematics:
     Methods ending in ``_local`` work in the leg's mount frame; the others in the trunk frame.
     """
 
-    __slots__ = ("_cos", "_fast", "_offsets", "_sin", "leg", "links", "mount", "name",
+    __slots__ = ("_cos", "_fast", "_ik", "_offsets", "_sin", "leg", "links", "mount", "name",
                  "servo_ids")
 
     def __init__(self, leg: LegDescription, links: LinkDescription) -> None:
@@ -75,7 +77,18 @@ class LegKinematics:
             tuple((CENTER_TICK + s.offset, s.direction, s.min_tick, s.max_tick)
                   for s in leg.servos),
         )
-        """The constants :meth:`set_points` needs, as plain floats and ints."""
+        """The constants :meth:`foot_from_ticks` needs, as plain floats and ints."""
+        l2, l3 = links.femur_length, links.tibia_length
+        self._ik = (
+            self.mount[0], self.mount[1], self.mount[2], self._cos, self._sin, -self._sin,
+            links.coxa_length, l2, l3, hi * (1 + 1e-12), lo * (1 - 1e-12),
+            l2 * l2, l3 * l3, 2 * l2 * l3,
+            *(v for s in leg.servos
+              for v in (CENTER_TICK + s.offset, s.direction, s.min_tick - 1e-9,
+                        s.max_tick + 1e-9)),
+        )
+        """What :meth:`set_points` computes with: its constants (and the products of
+        constants its formulas take), in one flat tuple."""
         self._offsets = (leg.coxa.offset, leg.femur.offset, leg.tibia.offset)
 
     # -- frames -----------------------------------------------------------------------------
@@ -175,27 +188,26 @@ class LegKinematics:
         one function (it runs for every leg at every control tick); a target it cannot meet
         goes through those methods for their error message.
         """
-        l1, l2, l3, lo, hi, joints = self._fast
-        c, s = self._cos, self._sin
-        mount = self.mount
-        dx, dy, z = p[0] - mount[0], p[1] - mount[1], p[2] - mount[2]
-        x, y = c * dx + s * dy, -s * dx + c * dy
-        r = math.hypot(x, y)
-        coxa = math.atan2(y, x) if r > _EPS else 0.0
+        (mx, my, mz, c, s, ns, l1, l2, l3, far, near, l2l2, l3l3, l2l3x2,
+         b0, s0, lo0, hi0, b1, s1, lo1, hi1, b2, s2, lo2, hi2) = self._ik
+        dx, dy, z = p[0] - mx, p[1] - my, p[2] - mz
+        x, y = c * dx + s * dy, ns * dx + c * dy
+        r = _hypot(x, y)
+        coxa = _atan2(y, x) if r > _EPS else 0.0
         u = r - l1
         d2 = u * u + z * z
-        d = math.sqrt(d2)
-        if not (d > hi * (1 + 1e-12) or d < lo * (1 - 1e-12)):
-            cos_t = max(-1.0, min(1.0, (d2 - l2 * l2 - l3 * l3) / (2 * l2 * l3)))
-            tibia = -math.acos(cos_t)
-            femur = math.atan2(z, u) - math.atan2(l3 * math.sin(tibia), l2 + l3 * math.cos(tibia))
-            femur = math.remainder(femur, math.tau)
-            (b0, s0, lo0, hi0), (b1, s1, lo1, hi1), (b2, s2, lo2, hi2) = joints
+        d = _sqrt(d2)
+        if not (d > far or d < near):
+            cos_t = (d2 - l2l2 - l3l3) / l2l3x2
+            cos_t = cos_t if cos_t < 1.0 else 1.0  # min(1.0, cos_t), NaN included
+            cos_t = cos_t if cos_t > -1.0 else -1.0  # max(-1.0, cos_t)
+            tibia = -_acos(cos_t)
+            femur = _atan2(z, u) - _atan2(l3 * _sin(tibia), l2 + l3 * _cos(tibia))
+            femur = _remainder(femur, _TAU)
             t0 = round(b0 + s0 * coxa / TICK_RAD)
             t1 = round(b1 + s1 * femur / TICK_RAD)
             t2 = round(b2 + s2 * tibia / TICK_RAD)
-            if (lo0 - 1e-9 <= t0 <= hi0 + 1e-9 and lo1 - 1e-9 <= t1 <= hi1 + 1e-9
-                    and lo2 - 1e-9 <= t2 <= hi2 + 1e-9):
+            if lo0 <= t0 <= hi0 and lo1 <= t1 <= hi1 and lo2 <= t2 <= hi2:
                 return (t0, t1, t2)
         ticks = self.to_ticks(self.ik(p))
         rounded = (round(ticks[0]), round(ticks[1]), round(ticks[2]))

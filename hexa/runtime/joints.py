@@ -62,11 +62,18 @@ class JointTable:
     def __init__(self, robot: RobotDescription) -> None:
         self._rows: dict[int, JointRow] = {}
         self._legs: dict[str, tuple[int, int, int]] = {}
+        self._leg_rows: dict[str, tuple[JointRow, JointRow, JointRow]] = {}
+        self._held: dict[str, set[int]] = {}
+        """The joints each owner holds (what the rows' ``owner`` say, kept by claim/release):
+        one subset test checks a command."""
         for leg in robot.legs:
             ids = (leg.coxa.id, leg.femur.id, leg.tibia.id)
             self._legs[leg.name] = ids
             for joint, sid in zip(JOINT_NAMES, ids, strict=True):
                 self._rows[sid] = JointRow(sid, leg.name, joint)
+            a, b, c = ids
+            self._leg_rows[leg.name] = (self._rows[a], self._rows[b], self._rows[c])
+        self._row_list = list(self._rows.values())
 
     # -- lookup -------------------------------------------------------------------------------
 
@@ -117,12 +124,16 @@ class JointTable:
                 )
         for sid in ids:
             self._rows[sid].owner = owner
+        self._held.setdefault(owner, set()).update(ids)
 
     def release(self, owner: str, ids: Iterable[int] | None = None) -> None:
         """Give up ``ids`` (all of ``owner``'s joints by default); others' joints are untouched."""
+        held = self._held.get(owner)
         for sid in self._rows if ids is None else ids:
             if self._rows[sid].owner == owner:
                 self._rows[sid].owner = None
+                if held is not None:
+                    held.discard(sid)
 
     @contextmanager
     def owned(self, owner: str, ids: Iterable[int]) -> Iterator[None]:
@@ -141,33 +152,48 @@ class JointTable:
 
         Raises :class:`JointOwnershipError` if ``owner`` does not hold one of them.
         """
-        for sid in set_points:
+        held = self._held.get(owner)
+        if held is None or not held.issuperset(set_points):
+            self._check_owner(owner, set_points)
+        rows = self._rows
+        for sid, value in set_points.items():
+            rows[sid].set_point = int(value)
+
+    def _check_owner(self, owner: str, ids: Iterable[int]) -> None:
+        """Raise :class:`JointOwnershipError` (``KeyError`` for an unknown id) unless every
+        row of ``ids`` is held by ``owner``."""
+        for sid in ids:
             held = self._rows[sid].owner
             if held != owner:
                 row = self._rows[sid]
                 raise JointOwnershipError(
                     f"{owner} commanded {row.leg}.{row.joint} (servo {sid}) held by {held}"
                 )
-        for sid, value in set_points.items():
-            self._rows[sid].set_point = int(value)
 
     def command_leg(self, owner: str, leg: str, ticks: tuple[int, int, int]) -> None:
         """Command ``leg``'s (coxa, femur, tibia) set points."""
-        self.command(owner, dict(zip(self._legs[leg], ticks, strict=True)))
+        ids = self._legs[leg]
+        held = self._held.get(owner)
+        if held is None or len(ticks) != 3 or not held.issuperset(ids):
+            self.command(owner, dict(zip(ids, ticks, strict=True)))
+            return
+        a, b, c = self._leg_rows[leg]
+        a.set_point, b.set_point, c.set_point = int(ticks[0]), int(ticks[1]), int(ticks[2])
 
     # -- the control loop's side --------------------------------------------------------------
 
     def changed(self) -> dict[int, int]:
         """Set points commanded since they were last written: what the next SYNC WRITE sends."""
         return {
-            sid: row.set_point
-            for sid, row in self._rows.items()
-            if row.set_point is not None and row.set_point != row.written
+            row.servo_id: sp
+            for row in self._row_list
+            if (sp := row.set_point) is not None and sp != row.written
         }
 
     def mark_written(self, set_points: Mapping[int, int]) -> None:
+        rows = self._rows
         for sid, value in set_points.items():
-            self._rows[sid].written = value
+            rows[sid].written = value
 
     def forget_written(self) -> None:
         """Treat every set point as unwritten (after torque off, the servos' goals are stale)."""
