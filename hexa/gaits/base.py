@@ -207,12 +207,14 @@ class Gait(abc.ABC):
             ctx.detector.begin(swing)
         reads = tuple(self.swing_down_reads(ctx, swing))
         set_points = swing.set_point(0)
+        joints, odometry = ctx.joints, ctx.odometry
         for k in range(1, swing.n_steps + 1):
             set_points = swing.set_point(k)
-            ctx.joints.command_leg(owner, leg, set_points)
+            joints.command_leg(owner, leg, set_points)
             tick = await ctx.tick(read=reads)
-            ctx.odometry.set_foot_from_ticks(leg, set_points)
-            positions = {i: tick.positions[i] for i in ids if i in tick.positions}
+            odometry.set_foot_from_ticks(leg, set_points)
+            read = tick.positions
+            positions = {i: read[i] for i in ids if i in read} if read else {}
             step = SwingDownStep(swing, k, set_points, positions, tick.time)
             strike = self.on_swing_down_step(ctx, step)
             if strike is not None:

@@ -8,8 +8,9 @@ It has no bus: phase coroutines never talk to servos directly.
 
 from __future__ import annotations
 
+from collections.abc import Coroutine
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from hexa import clock
 from hexa.events import Event
@@ -69,9 +70,12 @@ class GaitContext:
         """How many control ticks ``duration_s`` lasts (at least one)."""
         return max(1, round(duration_s / self.t_con))
 
-    async def tick(self, read: tuple[int, ...] | list[int] = ()) -> Tick:
-        """Wait for the next control tick (reading ``read``)."""
-        return await self.loop.next_tick(read=read)
+    def tick(self, read: tuple[int, ...] | list[int] = ()) -> Coroutine[Any, Any, Tick]:
+        """Wait for the next control tick (reading ``read``): ``await ctx.tick()``.
+
+        The control loop's own ``next_tick`` coroutine (no coroutine of its own around it:
+        one frame less to resume at every tick)."""
+        return self.loop.next_tick(read=read)
 
     def publish(self, event: Event) -> None:
         """Publish ``event`` unless the event bus has closed (a run being torn down)."""

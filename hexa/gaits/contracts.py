@@ -48,8 +48,8 @@ class SwingDown:
     def set_point(self, k: int) -> tuple[int, int, int]:
         """The rounded set points of step ``k`` (1..n_steps): θ_init + k Δθ."""
         u = k / self.n_steps
-        c, f, t = (round(a + (b - a) * u) for a, b in zip(self.init, self.fin, strict=True))
-        return (c, f, t)
+        (a0, a1, a2), (b0, b1, b2) = self.init, self.fin
+        return (round(a0 + (b0 - a0) * u), round(a1 + (b1 - a1) * u), round(a2 + (b2 - a2) * u))
 
     @property
     def step_ticks(self) -> Ticks3:

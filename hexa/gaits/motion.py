@@ -60,12 +60,41 @@ async def move_feet(
     ctx.kinematics.set_points(targets, body)  # reachable, or raise before moving
     starts = {leg: ctx.odometry.foot(leg) for leg in targets}
     n = ctx.steps(duration_s)
+    if len(targets) == 1:  # a swing: one foot
+        for (leg, target), start in zip(targets.items(), starts.values(), strict=True):
+            await _move_foot(ctx, owner, leg, start, target, body, n, profile)
+        return
     for k in range(1, n + 1):
         u = profile(k / n)
         feet = {leg: lerp(starts[leg], p, u) for leg, p in targets.items()}
         ctx.joints.command(owner, ctx.kinematics.set_points(feet, body))
         for leg, p in feet.items():
             ctx.odometry.set_foot(leg, p)
+        await ctx.tick()
+
+
+async def _move_foot(
+    ctx: GaitContext, owner: str, leg: str, start: Vec3, target: Vec3, body: BodyPose, n: int,
+    profile: Profile,
+) -> None:
+    """:func:`move_feet` of one foot: its steps' arithmetic (lerp, the trunk-frame foot of
+    ``BodyKinematics.set_points``, the leg's set points) without the per-tick dicts."""
+    kin = ctx.kinematics.leg(leg)
+    joints, odometry = ctx.joints, ctx.odometry
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = body.rotation()
+    bx, by, bz = body.x, body.y, body.z
+    ax, ay, az = start
+    dx, dy, dz = target[0] - ax, target[1] - ay, target[2] - az
+    for k in range(1, n + 1):
+        u = profile(k / n)
+        foot = (ax + dx * u, ay + dy * u, az + dz * u)
+        d0, d1, d2 = foot[0] - bx, foot[1] - by, foot[2] - bz
+        joints.command_leg(owner, leg, kin.set_points(
+            (r00 * d0 + r10 * d1 + r20 * d2,
+             r01 * d0 + r11 * d1 + r21 * d2,
+             r02 * d0 + r12 * d1 + r22 * d2)
+        ))
+        odometry.set_foot(leg, foot)
         await ctx.tick()
 
 
@@ -81,12 +110,22 @@ async def move_body(
     ``owner`` must hold every joint."""
     feet = dict(ctx.odometry.feet)
     ctx.kinematics.set_points(feet, target)  # reachable, or raise before moving
-    start = ctx.odometry.body
+    a = ctx.odometry.body
     n = ctx.steps(duration_s)
+    kinematics, joints, odometry = ctx.kinematics, ctx.joints, ctx.odometry
+    # lerp_pose's differences, taken once (the same values at every step)
+    dx, dy, dz = target.x - a.x, target.y - a.y, target.z - a.z
+    droll = math.remainder(target.roll - a.roll, math.tau)
+    dpitch = math.remainder(target.pitch - a.pitch, math.tau)
+    dyaw = math.remainder(target.yaw - a.yaw, math.tau)
     for k in range(1, n + 1):
-        pose = lerp_pose(start, target, profile(k / n))
-        ctx.joints.command(owner, ctx.kinematics.set_points(feet, pose))
-        ctx.odometry.body = pose
+        u = profile(k / n)
+        pose = BodyPose(
+            a.x + dx * u, a.y + dy * u, a.z + dz * u,
+            a.roll + droll * u, a.pitch + dpitch * u, a.yaw + dyaw * u,
+        )
+        joints.command(owner, kinematics.set_points(feet, pose))
+        odometry.body = pose
         await ctx.tick()
 
 
