@@ -18,16 +18,16 @@ needs_compiled = pytest.mark.skipif(
 )
 
 
-def _pair(**sim: object) -> tuple[World, World]:
+def _pair(*, compiled: bool = True) -> tuple[World, World]:
+    """Two worlds of one config, the first stepping compiled (unless ``compiled`` is false)."""
     config = SimConfig(
-        seed=3, imu_buffer=16, terrain=TerrainConfig(name="mockup", params={"spawn_at": 1.0}),
-        **sim,
+        seed=3, imu_buffer=16, terrain=TerrainConfig(name="mockup", params={"spawn_at": 1.0})
     )
-    compiled, python = World(ROBOT, config), World(ROBOT, config, compiled=False)
-    assert compiled.compiled and not python.compiled
+    first, python = World(ROBOT, config, compiled=compiled), World(ROBOT, config, compiled=False)
+    assert first.compiled == compiled and not python.compiled
     for world in (compiled, python):
         world.hold(world.stance_ticks, torque=True)
-    return compiled, python
+    return first, python
 
 
 def _configure(world: World, i: int, **registers: int) -> None:
@@ -118,3 +118,17 @@ def test_arrays_of_the_wrong_kind_are_refused() -> None:
     wrong[6] = np.zeros(17)  # goal: one servo short
     with pytest.raises(ValueError, match="goal"):
         factory(*args, tuple(wrong))
+
+
+def test_island_discovery_off_gives_the_same_bits() -> None:
+    """The model disables constraint-island discovery (one robot is one island): stepping with
+    it switched back on gives the same state to the bit, on the mock-up's blocks."""
+    import mujoco
+
+    pair = _pair(compiled=False)
+    assert pair[0].model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND
+    pair[1].model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+    for world in pair:
+        _configure(world, 1, GOAL_POSITION=round(world.stance_ticks[1]) + 150)  # a leg lifts
+    for t in (0.2, 0.6):
+        _advance_both(pair, t)

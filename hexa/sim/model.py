@@ -182,6 +182,9 @@ def build_spec(robot: RobotDescription, sim: SimConfig, terrain: Terrain) -> muj
     spec.compiler.degree = False
     spec.option.timestep = sim.physics_dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    # One robot is one constraint island: discovering it every step costs ~4 % of mj_step
+    # (instruction counts, flat and mock-up) and solving without it gives the same bits.
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
     terrain.build(spec, robot, np.random.default_rng(sim.seed))
     spawn = terrain.spawn(robot)
     z = spawn_height(robot, terrain)
