@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 from hexa.emulator.framing import Frame, InstructionParser
-from hexa.emulator.registers import RegisterFile, StoredGoals
-from hexa.emulator.servo import EmulatedServo, Identity
+from hexa.emulator.registers import RegisterFile
+from hexa.emulator.servo import EmulatedServo, Identity, StaleAlarms
 from hexa.emulator.shaft import KinematicShaft, ShaftModel
 from hexa.protocol.control_table import register_from_baud
 from hexa.protocol.instructions import Instruction
@@ -25,6 +25,7 @@ BITS_PER_BYTE = 10
 """8N1: start bit, eight data bits, stop bit."""
 BAUD_TOLERANCE = 0.03
 """A servo understands the line when its baud rate is within 3 % of the line's."""
+_SYNC_WRITE = int(Instruction.SYNC_WRITE)
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,11 +55,14 @@ class _Index:
     """Who listens on the line, by id, and which shafts move them: rebuilt whenever a
     servo's id, baud rate or shaft changes (:class:`~hexa.emulator.servo.Identity`)."""
 
-    __slots__ = ("advancers", "by_id", "epoch", "file", "file_shaft", "listening", "refreshers",
-                 "row_of_id", "servo_refreshers", "shafts")
+    __slots__ = ("advancers", "alarms_judged", "by_id", "epoch", "file", "file_shaft",
+                 "listening", "refreshers", "row_of_id", "servo_refreshers", "shafts")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
+        self.alarms_judged = -1
+        """:attr:`StaleAlarms.epoch` when every listener's alarms were last judged (taken
+        before judging them, which may itself bump it)."""
         self.listening = [s for s in chain._servos if chain.listening(s)]
         self.by_id: dict[int, list[EmulatedServo]] = {}
         for servo in self.listening:
@@ -165,8 +169,19 @@ class ServoChain:
         """Feed request bytes whose last byte finished arriving at ``now``; return the replies
         of the frames they complete, each delayed by its servo's Return Delay Time from the
         end of ``data``."""
+        parser = self.parser
+        if parser.whole(data, now):  # one write, one instruction: the usual case
+            if data[2] == BROADCAST_ID and data[4] == _SYNC_WRITE:
+                index = self._current_index()
+                for advance in index.advancers:
+                    advance(now)
+                self._sync_write(index, bytes(data[5:-1]), now)
+                return []
+            frames = [Frame(data[2], data[4], bytes(data[5:-1]), True)]
+        else:
+            frames = parser.feed(data, now)
         replies: list[Reply] = []
-        for frame in self.parser.feed(data, now):
+        for frame in frames:
             index = self._current_index()
             if frame.servo_id != BROADCAST_ID:
                 targets = index.by_id.get(frame.servo_id, ())
@@ -225,10 +240,18 @@ class ServoChain:
         address, length = params[0], params[1]
         if length == 0 or (len(params) - 2) % (length + 1):
             return
-        if index.file is not None and address == GOAL_ADDRESS and length in (2, 4):
-            stored = index.file.store_goals(params, length, index.row_of_id)
-            if stored is not None:
-                ServoChain._took_goals(index, index.file, stored, length, now)
+        file = index.file
+        if file is not None and address == GOAL_ADDRESS and length in (2, 4):
+            stored = file.store_goals(params, length, index.row_of_id)
+            if stored is not None:  # the rest of a SYNC WRITE of set points a file stored
+                if stored[0]:
+                    if index.file_shaft is not None:  # all rows at once
+                        index.file_shaft.on_sync_write_rows(stored, GOAL_ADDRESS, length, now)
+                    else:
+                        servos = [file.servos[r] for r in sorted(stored[0])]
+                        ServoChain._notify(servos, GOAL_ADDRESS, length, now)
+                if StaleAlarms.epoch != index.alarms_judged:
+                    ServoChain._judge_alarms(index)
                 return
         slices: dict[int, bytes] = {}
         for start in range(2, len(params), length + 1):
@@ -239,24 +262,19 @@ class ServoChain:
             if data is not None and servo.store_sync_write(address, data):
                 taken.append(servo)
         ServoChain._notify(taken, address, length, now)
-        for servo in index.listening:
-            servo.check_alarms()
+        ServoChain._judge_alarms(index)
 
     @staticmethod
-    def _took_goals(
-        index: _Index, file: RegisterFile, stored: StoredGoals, length: int, now: float
-    ) -> None:
-        """The rest of a SYNC WRITE of set points that a register file stored: tell the shaft
-        (all rows at once when it takes them), then judge every listener's alarms."""
-        rows = stored[0]
-        if rows:
-            if index.file_shaft is not None:
-                index.file_shaft.on_sync_write_rows(stored, GOAL_ADDRESS, length, now)
-            else:
-                servos = [file.servos[r] for r in sorted(rows)]
-                ServoChain._notify(servos, GOAL_ADDRESS, length, now)
+    def _judge_alarms(index: _Index) -> None:
+        """:meth:`EmulatedServo.check_alarms` of every listener, as after a SYNC WRITE —
+        skipped when no servo's error-state inputs changed since the last time (it would
+        change nothing: each check returns at once while its servo is not stale)."""
+        epoch = StaleAlarms.epoch
+        if epoch == index.alarms_judged:
+            return
         for servo in index.listening:
             servo.check_alarms()
+        index.alarms_judged = epoch
 
     @staticmethod
     def _notify(servos: list[EmulatedServo], address: int, length: int, now: float) -> None:

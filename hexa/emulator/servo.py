@@ -48,6 +48,14 @@ class Identity:
     epoch = 0
 
 
+class StaleAlarms:
+    """A counter bumped whenever any servo's error-state inputs may have changed (its
+    ``_alarm_stale`` flag set): while it stands still since a chain judged all its listeners'
+    alarms, judging them again would change nothing, so the chain skips it."""
+
+    epoch = 0
+
+
 class EmulatedServo:
     """An AX-12A on the bus: ``handle()`` one instruction frame, get its status reply bytes.
 
@@ -85,7 +93,9 @@ class EmulatedServo:
         self._alarm = 0
         self._shutdown_seen = 0
         self._alarm_stale = True
-        """Something the error state depends on may have changed since the last check."""
+        """Something the error state depends on may have changed since the last check (set
+        it only together with bumping :attr:`StaleAlarms.epoch`)."""
+        StaleAlarms.epoch += 1
         self._power_up(servo_id, position)
 
     # -- memory -----------------------------------------------------------------------------
@@ -105,6 +115,7 @@ class EmulatedServo:
         address, size = self._layout[name]
         self.memory[address : address + size] = value.to_bytes(size, "little")
         self._alarm_stale = True
+        StaleAlarms.epoch += 1
         if address in _CACHED:
             self._sync_cache()
 
@@ -162,12 +173,14 @@ class EmulatedServo:
         Torque Limit to 0; the master restores output by writing a nonzero Torque Limit."""
         self._alarm = bits & HARDWARE_ERRORS
         self._alarm_stale = True
+        StaleAlarms.epoch += 1
         self._check_shutdown()
 
     def note_state_change(self) -> None:
         """A shaft model wrote Present Voltage or Present Temperature straight into
         :attr:`memory`: judge the error state again at the next check."""
         self._alarm_stale = True
+        StaleAlarms.epoch += 1
 
     def error_state(self) -> int:
         """Hardware error bits now: those the shaft reported, plus voltage and temperature
@@ -385,6 +398,7 @@ class EmulatedServo:
         for inputs in _ALARM_INPUTS:
             if address < inputs.stop and inputs.start < end:
                 self._alarm_stale = True
+                StaleAlarms.epoch += 1
 
     def _apply(self, address: int, data: bytes, now: float) -> None:
         self._store(address, data)
