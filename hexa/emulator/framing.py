@@ -64,6 +64,19 @@ class InstructionParser:
             frames.append(frame)
         return frames
 
+    def whole(self, data: bytes | bytearray, now: float) -> bool:
+        """True when ``data`` is exactly one valid frame and no partial packet is waiting:
+        the parser is then left as :meth:`feed` would leave it, and the caller decodes
+        ``data`` itself (header 0–1, id 2, length 3, instruction 4, parameters, checksum).
+        False, with nothing changed, otherwise: then :meth:`feed` it."""
+        n = len(data)
+        if self._buf or n < 6 or data[0] != 0xFF or data[1] != 0xFF or data[2] == 0xFF:
+            return False
+        if data[3] + 4 != n or ~sum(data[2:-1]) & 0xFF != data[-1]:
+            return False
+        self._last = now
+        return True
+
     def _drop(self, n: int) -> None:
         del self._buf[:n]
         self.discarded += n
@@ -97,12 +110,18 @@ class InstructionParser:
             return frame
 
 
-def _whole_frame(data: bytes | bytearray) -> Frame | None:
-    """``data`` as one valid frame when it is exactly one (the usual case: one write, one
-    instruction), else ``None`` so the general path decides."""
+def _is_whole(data: bytes | bytearray) -> bool:
+    """Whether ``data`` is exactly one valid frame (the usual case: one write, one
+    instruction)."""
     n = len(data)
     if n < 6 or data[0] != 0xFF or data[1] != 0xFF or data[2] == 0xFF or data[3] + 4 != n:
-        return None
-    if checksum(data[2:-1]) != data[-1]:
+        return False
+    return checksum(data[2:-1]) == data[-1]
+
+
+def _whole_frame(data: bytes | bytearray) -> Frame | None:
+    """``data`` as one valid frame when it is exactly one, else ``None`` so the general path
+    decides."""
+    if not _is_whole(data):
         return None
     return Frame(data[2], data[4], bytes(data[5:-1]), True)

@@ -9,6 +9,8 @@ WRITE's set points, without a Python loop over the servos.
 
 from __future__ import annotations
 
+import struct
+import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -24,6 +26,10 @@ StoredGoals = tuple[list[int], list[int], list[int]]
 
 _GOAL = 30
 _GOAL_MAX, _SPEED_MAX, _WHEEL_SPEED_MAX = 1023, 1023, 2047
+_CW_WORD, _CCW_WORD, _GOAL_WORD, _SPEED_WORD = 3, 4, 15, 16
+"""CW/CCW Angle Limit, Goal Position, Moving Speed as word offsets in a row (addresses / 2)."""
+_SLICE2, _SLICE4 = struct.Struct("<BH"), struct.Struct("<BHH")
+"""A SYNC WRITE slice of set points: id, Goal Position (, Moving Speed)."""
 
 
 class RegisterFile:
@@ -45,6 +51,11 @@ class RegisterFile:
             start = row * size
             self.buffer[start : start + size] = servo.memory
             servo.attach_memory(view[start : start + size], self, row)
+        self._words: memoryview | None = None
+        """The buffer as native 16-bit words, when those are the table's little-endian words
+        (even row size, little-endian host): the set-point path reads and writes them whole."""
+        if size % 2 == 0 and sys.byteorder == "little":
+            self._words = view.cast("H")
 
     def store_goals(
         self, params: bytes, length: int, row_of_id: Sequence[int]
@@ -61,6 +72,53 @@ class RegisterFile:
         ids = params[2::step]
         if len(set(ids)) != len(ids):
             return None
+        words = self._words
+        if words is None:
+            return self._store_goal_bytes(params, length, row_of_id)
+        half = self.size // 2
+        rows: list[int] = []
+        goals: list[int] = []
+        speeds: list[int] = []
+        if length == 2:
+            for servo_id, goal in _SLICE2.iter_unpack(params[2:]):
+                row = row_of_id[servo_id]
+                if row < 0:
+                    continue
+                base = row * half
+                cw, ccw = words[base + _CW_WORD], words[base + _CCW_WORD]
+                if not (goal <= _GOAL_MAX and cw <= goal <= ccw) and (
+                    goal > _GOAL_MAX or not cw == ccw == 0
+                ):
+                    continue  # out of range, and not in wheel mode (which takes any goal)
+                words[base + _GOAL_WORD] = goal
+                rows.append(row)
+                goals.append(goal)
+                speeds.append(words[base + _SPEED_WORD])
+            return rows, goals, speeds
+        for servo_id, goal, speed in _SLICE4.iter_unpack(params[2:]):
+            row = row_of_id[servo_id]
+            if row < 0:
+                continue
+            base = row * half
+            cw, ccw = words[base + _CW_WORD], words[base + _CCW_WORD]
+            wheel = cw == ccw == 0
+            if not (goal <= _GOAL_MAX and cw <= goal <= ccw) and (goal > _GOAL_MAX or not wheel):
+                continue
+            if speed > _SPEED_MAX and (speed > _WHEEL_SPEED_MAX or not wheel):
+                continue
+            words[base + _GOAL_WORD] = goal
+            words[base + _SPEED_WORD] = speed
+            rows.append(row)
+            goals.append(goal)
+            speeds.append(speed)
+        return rows, goals, speeds
+
+    def _store_goal_bytes(
+        self, params: bytes, length: int, row_of_id: Sequence[int]
+    ) -> StoredGoals:
+        """:meth:`store_goals` (distinct ids) byte by byte, where the buffer's words are not
+        the host's."""
+        step = length + 1
         buffer, size = self.buffer, self.size
         rows: list[int] = []
         goals: list[int] = []
