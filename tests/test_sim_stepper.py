@@ -25,7 +25,7 @@ def _pair(*, compiled: bool = True) -> tuple[World, World]:
     )
     first, python = World(ROBOT, config, compiled=compiled), World(ROBOT, config, compiled=False)
     assert first.compiled == compiled and not python.compiled
-    for world in (compiled, python):
+    for world in (first, python):
         world.hold(world.stance_ticks, torque=True)
     return first, python
 
