@@ -15,12 +15,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hexa.bus import Bus
+from hexa.bus.client import sync_write_packet, sync_write_packet_general
+from hexa.bus.stats import BusStats
+from hexa.bus.transaction import Transaction
 from hexa.config import HexaConfig
 from hexa.config.robot import RobotDescription
 from hexa.emulator import ServoChain
 from hexa.errors import KinematicsError
 from hexa.gaits.motion import lerp, move_feet, smooth
 from hexa.kinematics import BodyKinematics, BodyPose, Vec3
+from hexa.protocol.control_table import AX12A
 from hexa.runtime import Robot
 from hexa.runtime.control_loop import ControlLoop
 from hexa.runtime.joints import JointOwnershipError, JointTable
@@ -90,6 +94,34 @@ def test_many_cancelled_timers_are_dropped_as_asyncio_does() -> None:
     program: list[Op] = [("later", i % 8, 0.001 * (i % 5)) for i in range(300)]
     program += [("cancel", i, 0.0) for i in range(8)] + [("sleep", 0, 0.004)]
     assert _trace(program, debug=False) == _trace(program, debug=True)
+
+
+def _failing_callback_report(debug: bool) -> list[tuple[str, str, bool]]:
+    seen: list[tuple[str, str, bool]] = []
+    loop = VirtualTimeLoop()
+    loop.set_debug(debug)
+    loop.set_exception_handler(lambda _, ctx: seen.append(
+        (ctx["message"], repr(ctx["exception"]), isinstance(ctx["handle"], asyncio.Handle))))
+
+    def fail(n: int) -> None:
+        raise ValueError(n)
+
+    async def main() -> None:
+        loop.call_soon(fail, 1)
+        loop.call_later(0.001, fail, 2)
+        await asyncio.sleep(0.002)
+
+    try:
+        loop.run_until_complete(main())
+    finally:
+        loop.close()
+    return seen
+
+
+def test_a_failing_callback_is_reported_as_asyncio_reports_it() -> None:
+    report = _failing_callback_report(debug=False)
+    assert report == _failing_callback_report(debug=True)
+    assert [r[1] for r in report] == ["ValueError(1)", "ValueError(2)"]
 
 
 # -- the control loop -------------------------------------------------------------------------
@@ -256,3 +288,67 @@ def test_one_foot_move_commands_what_the_general_arithmetic_gives() -> None:
         expected.append(tuple(points[i] for i in BODY.legs[leg].servo_ids))
     assert seen == expected
     assert robot.context.odometry.foot(leg) == lerp(start, target, smooth(1.0))
+
+
+# -- SYNC WRITE: the packet and the reply-less transaction ------------------------------------
+
+goal_values = st.dictionaries(
+    st.integers(0, 260), st.one_of(st.integers(-3, 1030), st.sampled_from([0, 1023])),
+    min_size=1, max_size=90,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(["GOAL_POSITION", "MOVING_SPEED", "LED", "TORQUE_ENABLE"]), goal_values)
+def test_sync_write_packet_is_the_general_encoders_packet(name: str, values: dict[int, int]) -> None:
+    reg = AX12A[name]
+    try:
+        expected = sync_write_packet_general(reg, values)
+    except ValueError as e:
+        with pytest.raises(ValueError) as got:
+            sync_write_packet(reg, values)
+        assert str(got.value) == str(e)
+    else:
+        assert sync_write_packet(reg, values) == expected
+
+
+def _chain3() -> ServoChain:
+    return ServoChain.kinematic([1, 2, 3])
+
+
+def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, BusStats]:
+    """A SYNC WRITE (``path``: the fast path's own coroutine, the general ``_execute``, or a
+    caller of ``sync_write`` cancelled while its request crosses the line), then a READ: when
+    each ended, what was read, and the bus's counters."""
+
+    async def main() -> tuple[float, float, int, BusStats]:
+        loop = asyncio.get_running_loop()
+        if not jump:
+            loop.jump_to = lambda t: False  # type: ignore[attr-defined]
+        async with Bus(LoopbackTransport(_chain3())) as bus:
+            packet = sync_write_packet(AX12A["GOAL_POSITION"], {1: 500, 2: 501, 3: 502})
+            t0 = loop.time()
+            if path == "cancelled":
+                writer = asyncio.create_task(bus.sync_write("GOAL_POSITION", {1: 500, 2: 501,
+                                                                               3: 502}))
+                await asyncio.sleep(5e-6)  # on the wire (25 bytes at 1 Mbaud: 250 µs)
+                writer.cancel()
+                with pytest.raises(asyncio.CancelledError):
+                    await writer
+            else:
+                txn = Transaction(None, packet, None, 0, None, None, False)
+                run = bus._execute_unanswered if path == "fast" else bus._execute
+                await run(txn, loop)
+            t1 = loop.time()
+            value = await bus.read(2, "GOAL_POSITION")
+            return t1 - t0, loop.time() - t0, value, bus.stats
+
+    return run_virtual(main())
+
+
+def test_the_reply_less_fast_path_times_and_counts_as_the_general_path() -> None:
+    for jump in (True, False):
+        fast, general = _sync_then_read("fast", jump), _sync_then_read("general", jump)
+        assert fast == general and fast[2] == 501 and fast[3].transactions == 2
+    cancelled, fast = _sync_then_read("cancelled", False), _sync_then_read("fast", False)
+    assert cancelled[1:] == fast[1:]  # the actor finished the write; the READ came as late

@@ -257,6 +257,9 @@ class Bus(BusOperations, TransactionRunner):
             loop = task.get_loop()
             guard._owner = asyncio.current_task(loop)
             try:
+                if reply_id is None:
+                    await self._execute_unanswered(txn, loop)
+                    return None
                 return await self._execute(txn, loop)
             except asyncio.CancelledError:
                 if txn.attempts:  # it reached the wire: the actor finishes it

@@ -9,14 +9,23 @@ returned status packet, in :meth:`Bus.last_error` and ``stats.servo_errors``, an
 from __future__ import annotations
 
 import abc
+import struct
 from collections.abc import Mapping
+from itertools import chain
 
 from hexa.bus.retry import RetryPolicy
 from hexa.bus.timing import return_delay_from_register
 from hexa.errors import ConfigError, ServoError
-from hexa.protocol.control_table import ControlTable, Register
+from hexa.protocol.control_table import Access, ControlTable, Register
 from hexa.protocol.instructions import Instruction
-from hexa.protocol.packet import BROADCAST_ID, MAX_ID, MAX_PARAMS, StatusPacket, encode_instruction
+from hexa.protocol.packet import (
+    BROADCAST_ID,
+    HEADER,
+    MAX_ID,
+    MAX_PARAMS,
+    StatusPacket,
+    encode_instruction,
+)
 
 
 def raise_for_error(status: StatusPacket) -> StatusPacket:
@@ -283,27 +292,61 @@ class BusOperations(abc.ABC):
 
     async def sync_write(self, register: Register | str, values: Mapping[int, int]) -> None:
         """SYNC WRITE ``values[id]`` to ``register`` of each servo in one broadcast packet."""
-        reg = self.register(register)
+        reg = register if type(register) is Register else self.register(register)
         if not values:
             return
-        if not reg.writable:
+        if reg.access is not Access.RW:  # not reg.writable
             raise ValueError(f"{reg.name} is read-only")
-        low, high, size = reg.minimum, reg.maximum, reg.size
-        params = bytearray((reg.address, size))
-        for servo_id, value in values.items():  # checked and encoded in one pass
-            if not low <= value <= high:
-                reg.check(value)
-            if not 0 <= servo_id <= MAX_ID:
-                _check_id(servo_id, broadcast=False)
-            params.append(servo_id)
-            params += value.to_bytes(size, "little")
-        if len(params) > MAX_PARAMS:
-            raise ValueError(f"SYNC WRITE of {len(values)} servos exceeds {MAX_PARAMS} parameters")
-        packet = encode_instruction(BROADCAST_ID, Instruction.SYNC_WRITE, params)
-        await self.transact(packet, None, 0)
+        await self.transact(sync_write_packet(reg, values), None, 0)
         if reg.name in _NOTED:
             for servo_id, value in values.items():
                 self._note_write(servo_id, reg, value)
 
 
-__all__ = ["BusOperations", "raise_for_error"]
+_SYNC_WORDS: dict[int, struct.Struct] = {}
+"""Packers of a two-byte SYNC WRITE's fields by servo count: ID LEN INST ADDR SIZE (ID VALUE)*n."""
+
+
+def sync_write_packet(reg: Register, values: Mapping[int, int]) -> bytes:
+    """The SYNC WRITE packet of ``values[id]`` to the writable ``reg`` (``ValueError`` for a
+    value or id out of range, or too many servos).
+
+    A two-byte register (GOAL_POSITION, every control tick) whose ids and values are all in
+    range is packed in one call; anything else, errors included, goes through
+    :func:`sync_write_packet_general` — the same bytes.
+    """
+    n = len(values)
+    if reg.size == 2 and 0 < n <= (MAX_PARAMS - 2) // 3:
+        words = _SYNC_WORDS.get(n)
+        if words is None:
+            words = _SYNC_WORDS[n] = struct.Struct("<BBBBB" + "BH" * n)
+        if (min(values) >= 0 and max(values) <= MAX_ID
+                and reg.minimum <= min(values.values()) and max(values.values()) <= reg.maximum):
+            try:
+                body = words.pack(BROADCAST_ID, 3 * n + 4, Instruction.SYNC_WRITE, reg.address, 2,
+                                  *chain.from_iterable(values.items()))
+            except struct.error:  # not plain ints: the general path's error
+                pass
+            else:
+                return HEADER + body + bytes((~sum(body) & 0xFF,))
+    return sync_write_packet_general(reg, values)
+
+
+def sync_write_packet_general(reg: Register, values: Mapping[int, int]) -> bytes:
+    """:func:`sync_write_packet` for any register size: each value checked and encoded in
+    turn."""
+    low, high, size = reg.minimum, reg.maximum, reg.size
+    params = bytearray((reg.address, size))
+    for servo_id, value in values.items():  # checked and encoded in one pass
+        if not low <= value <= high:
+            reg.check(value)
+        if not 0 <= servo_id <= MAX_ID:
+            _check_id(servo_id, broadcast=False)
+        params.append(servo_id)
+        params += value.to_bytes(size, "little")
+    if len(params) > MAX_PARAMS:
+        raise ValueError(f"SYNC WRITE of {len(values)} servos exceeds {MAX_PARAMS} parameters")
+    return encode_instruction(BROADCAST_ID, Instruction.SYNC_WRITE, params)
+
+
+__all__ = ["BusOperations", "raise_for_error", "sync_write_packet"]

@@ -9,7 +9,7 @@ import logging
 
 from hexa.bus.retry import RetryPolicy
 from hexa.bus.stats import StatsRecorder
-from hexa.bus.timing import Timing, wire_time
+from hexa.bus.timing import Timing, byte_time
 from hexa.errors import BusTimeout, CorruptReply
 from hexa.protocol.packet import HEADER, OVERHEAD, PacketParser, StatusPacket, checksum
 from hexa.transports.base import Transport
@@ -20,6 +20,8 @@ LATE_REPLY_WINDOW = 2.0
 log = logging.getLogger("hexa.bus.actor")
 
 _OK, _TIMEOUT, _CORRUPT = 0, 1, 2
+_BYTE_TIMES: dict[int, float] = {}
+"""``byte_time(baud)`` by baud rate (a reply-less request's wire time at every control tick)."""
 
 
 class Transaction:
@@ -195,6 +197,33 @@ class TransactionRunner(abc.ABC):
             raise CorruptReply(reply_id, txn.attempts)
         raise BusTimeout(reply_id, timeout, txn.attempts)
 
+    async def _execute_unanswered(
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop
+    ) -> None:
+        """:meth:`_execute` of a fresh transaction no reply comes to (a SYNC WRITE, a
+        broadcast): its steps for that case — count, clear the way, write, leave it queued or
+        let it clear the line, note the latency — in one coroutine. A caller cancelled after
+        the write hands it to the actor as on the general path (``on_wire`` still set)."""
+        rec = self._rec
+        rec.transactions += 1
+        txn.t0 = t0 = loop.time()
+        if self._queued_until > t0:
+            await self._clear_way(txn, loop)
+        self._write_attempt(txn, loop)
+        if self._transport.queues_writes and not self.echo:
+            self._queued_until = txn.deadline  # nothing answers it: leave it queued
+        elif txn.echo_left:
+            await self._wait_wire(txn, loop)
+        else:  # _wait_wire without an echo
+            until = txn.deadline
+            delay = until - loop.time()
+            if delay > 0:
+                jump = getattr(loop, "jump_to", None)
+                if jump is None or not jump(until):
+                    await asyncio.sleep(delay)
+        txn.on_wire = False
+        rec.latency.add(loop.time() - txn.t0)
+
     async def _clear_way(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
         """Before an attempt: wait out a late reply it could be taken for, or (a reply-less
         request) the reply-less request still queued ahead of it."""
@@ -225,7 +254,11 @@ class TransactionRunner(abc.ABC):
         txn.bad_length = False
         txn.corrupt_before = parser.corrupt
         if txn.reply_id is None:
-            txn.deadline = start + wire_time(len(packet), transport.baudrate)
+            baud = transport.baudrate
+            per_byte = _BYTE_TIMES.get(baud)
+            if per_byte is None:
+                per_byte = _BYTE_TIMES[baud] = byte_time(baud)
+            txn.deadline = start + len(packet) * per_byte  # wire_time(len(packet), baud)
         else:
             txn.deadline = start + txn.timeout_s
 

@@ -208,11 +208,16 @@ class Gait(abc.ABC):
         reads = tuple(self.swing_down_reads(ctx, swing))
         set_points = swing.set_point(0)
         joints, odometry = ctx.joints, ctx.odometry
+        # the default seam asks the detector: without one no step can strike (nor be seen)
+        default_seam = (type(self).on_swing_down_step is Gait.on_swing_down_step
+                        and "on_swing_down_step" not in vars(self))
         for k in range(1, swing.n_steps + 1):
             set_points = swing.set_point(k)
             joints.command_leg(owner, leg, set_points)
             tick = await ctx.tick(read=reads)
             odometry.set_foot_from_ticks(leg, set_points)
+            if default_seam and ctx.detector is None:
+                continue
             read = tick.positions
             positions = {i: read[i] for i in ids if i in read} if read else {}
             step = SwingDownStep(swing, k, set_points, positions, tick.time)

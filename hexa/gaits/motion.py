@@ -60,30 +60,23 @@ async def move_feet(
     ctx.kinematics.set_points(targets, body)  # reachable, or raise before moving
     starts = {leg: ctx.odometry.foot(leg) for leg in targets}
     n = ctx.steps(duration_s)
-    if len(targets) == 1:  # a swing: one foot
-        for (leg, target), start in zip(targets.items(), starts.values(), strict=True):
-            await _move_foot(ctx, owner, leg, start, target, body, n, profile)
+    if len(targets) != 1:
+        for k in range(1, n + 1):
+            u = profile(k / n)
+            feet = {leg: lerp(starts[leg], p, u) for leg, p in targets.items()}
+            ctx.joints.command(owner, ctx.kinematics.set_points(feet, body))
+            for leg, p in feet.items():
+                ctx.odometry.set_foot(leg, p)
+            await ctx.tick()
         return
-    for k in range(1, n + 1):
-        u = profile(k / n)
-        feet = {leg: lerp(starts[leg], p, u) for leg, p in targets.items()}
-        ctx.joints.command(owner, ctx.kinematics.set_points(feet, body))
-        for leg, p in feet.items():
-            ctx.odometry.set_foot(leg, p)
-        await ctx.tick()
-
-
-async def _move_foot(
-    ctx: GaitContext, owner: str, leg: str, start: Vec3, target: Vec3, body: BodyPose, n: int,
-    profile: Profile,
-) -> None:
-    """:func:`move_feet` of one foot: its steps' arithmetic (lerp, the trunk-frame foot of
-    ``BodyKinematics.set_points``, the leg's set points) without the per-tick dicts."""
+    # A swing: one foot. The same arithmetic (lerp, the trunk-frame foot of
+    # BodyKinematics.set_points, the leg's set points) without the per-tick dicts.
+    ((leg, target),) = targets.items()
     kin = ctx.kinematics.leg(leg)
     joints, odometry = ctx.joints, ctx.odometry
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = body.rotation()
     bx, by, bz = body.x, body.y, body.z
-    ax, ay, az = start
+    ax, ay, az = starts[leg]
     dx, dy, dz = target[0] - ax, target[1] - ay, target[2] - az
     for k in range(1, n + 1):
         u = profile(k / n)

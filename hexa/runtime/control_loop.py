@@ -28,7 +28,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import statistics
-from collections.abc import Awaitable, Callable, Coroutine, Iterable, Mapping
+import types
+from collections.abc import Awaitable, Callable, Coroutine, Generator, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -42,6 +43,12 @@ from hexa.runtime.joints import JointTable
 TickListener = Callable[["Tick"], None]
 T = TypeVar("T")
 BusJob = Callable[[BusOperations], Awaitable[Any]]
+
+@types.coroutine
+def _yield() -> Generator[None, None, None]:
+    """One yield to the event loop: ``asyncio.sleep(0)`` without its coroutine."""
+    yield
+
 
 MAX_PERIOD_SAMPLES = 100_000
 """Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
@@ -121,6 +128,7 @@ class ControlLoop:
             raise RuntimeError("a ControlLoop can be started once")
         loop = asyncio.get_running_loop()
         self._jump = getattr(loop, "jump_to", None)
+        self._create_future = loop.create_future
         self._task = loop.create_task(self._run(), name="hexa-control-loop")
 
     async def stop(self) -> None:
@@ -175,7 +183,7 @@ class ControlLoop:
             raise RuntimeError("control loop not running")
         if read:
             self._reads.update(read)
-        waiter: asyncio.Future[Tick] = task.get_loop().create_future()
+        waiter: asyncio.Future[Tick] = self._create_future()
         self._waiters.append(waiter)
         try:
             return await waiter
@@ -232,7 +240,7 @@ class ControlLoop:
                 if sleep is not None:
                     await sleep
                 await self._one_tick(loop)
-                await asyncio.sleep(0)  # let the woken coroutines command the next tick
+                await _yield()  # let the woken coroutines command the next tick
         except Exception as exc:  # kept for stop() and the waiters, not left in the task
             self._failure = exc
             waiters, self._waiters = self._waiters, []
@@ -282,7 +290,12 @@ class ControlLoop:
             joints = self.joints
             written = joints.changed()
             if written:
-                await self._write_goals(written)
+                # one SYNC WRITE (sync_write checks and encodes the goals in one pass; the
+                # register is looked up once per loop)
+                reg = self._goal
+                if reg is None:
+                    reg = self._goal = self.bus.register(self._goal_register)
+                await self.bus.sync_write(reg, written)
                 joints.mark_written(written)
                 self.writes += 1
             positions = await self._read_all(reads) if reads else {}
@@ -321,14 +334,6 @@ class ControlLoop:
                 future.set_exception(exc)
             else:
                 future.set_result(result)
-
-    async def _write_goals(self, goals: Mapping[int, int]) -> None:
-        """One SYNC WRITE of ``goals`` (``BusOperations.sync_write`` checks and encodes them
-        in one pass; the register is looked up once per loop)."""
-        reg = self._goal
-        if reg is None:
-            reg = self._goal = self.bus.register(self._goal_register)
-        await self.bus.sync_write(reg, goals)
 
     async def _read(self, sid: int) -> int | None:
         try:

@@ -23,7 +23,7 @@ import asyncio
 import contextvars
 import heapq
 import selectors
-from asyncio import base_events
+from asyncio import base_events, format_helpers
 from collections import deque
 from collections.abc import Callable, Coroutine
 from typing import Any, TypeVar, TypeVarTuple
@@ -73,22 +73,34 @@ class _VirtualSelector(selectors.DefaultSelector):
 
 
 class _Handle(asyncio.Handle):
-    """A ready callback as ``call_soon`` makes it on a loop not in debug mode: the same
-    object, built without the debug lookup and the two helper calls."""
+    """A ready callback as ``call_soon`` makes it on a loop not in debug mode: an
+    ``asyncio.Handle`` whose fields ``call_soon`` sets itself (no ``__init__`` call, no debug
+    lookup)."""
 
     __slots__ = ()
+    # Handle's own fields (declared for mypy; the slots are Handle's)
+    _loop: asyncio.AbstractEventLoop
+    _callback: Callable[..., object]
+    _args: tuple[Any, ...]
+    _repr: str | None
+    _source_traceback: object
+    _context: contextvars.Context
 
-    def __init__(
-        self, callback: Callable[..., object], args: tuple[Any, ...],
-        loop: asyncio.AbstractEventLoop, context: contextvars.Context | None,
-    ) -> None:
-        self._context = contextvars.copy_context() if context is None else context
-        self._loop = loop
-        self._callback = callback
-        self._args = args
-        self._cancelled = False
-        self._repr = None
-        self._source_traceback = None
+
+_new_handle = object.__new__
+
+
+def _report(handle: _Handle, exc: BaseException) -> None:
+    """What ``Handle._run`` does when its callback raised: tell the loop's exception handler."""
+    source = format_helpers._format_callback_source(
+        handle._callback, handle._args
+    )
+    context: dict[str, Any] = {
+        "message": f"Exception in callback {source}", "exception": exc, "handle": handle,
+    }
+    if handle._source_traceback:
+        context["source_traceback"] = handle._source_traceback
+    handle._loop.call_exception_handler(context)
 
 
 class VirtualTimeLoop(asyncio.SelectorEventLoop):
@@ -158,7 +170,14 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
     ) -> asyncio.Handle:
         if self._closed or self._debug:  # asyncio's checks and debug bookkeeping
             return super().call_soon(callback, *args, context=context)
-        handle = _Handle(callback, args, self, context)
+        handle = _new_handle(_Handle)  # Handle.__init__'s fields, set here
+        handle._context = contextvars.copy_context() if context is None else context
+        handle._loop = self
+        handle._callback = callback
+        handle._args = args
+        handle._cancelled = False
+        handle._repr = None
+        handle._source_traceback = None
         self._ready.append(handle)
         return handle
 
@@ -210,8 +229,17 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         popleft = ready.popleft
         for _ in range(len(ready)):
             handle = popleft()
-            if not handle._cancelled:
+            if handle._cancelled:
+                continue
+            if type(handle) is not _Handle:
                 handle._run()
+                continue
+            try:  # Handle._run, inline
+                handle._context.run(handle._callback, *handle._args)
+            except (SystemExit, KeyboardInterrupt):
+                raise
+            except BaseException as exc:
+                _report(handle, exc)
         handle = None  # type: ignore[assignment]  # breaks a cycle after an exception
 
 
