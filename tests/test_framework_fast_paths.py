@@ -300,7 +300,9 @@ goal_values = st.dictionaries(
 
 @settings(max_examples=300, deadline=None)
 @given(st.sampled_from(["GOAL_POSITION", "MOVING_SPEED", "LED", "TORQUE_ENABLE"]), goal_values)
-def test_sync_write_packet_is_the_general_encoders_packet(name: str, values: dict[int, int]) -> None:
+def test_sync_write_packet_is_the_general_encoders_packet(
+    name: str, values: dict[int, int]
+) -> None:
     reg = AX12A[name]
     try:
         expected = sync_write_packet_general(reg, values)
@@ -316,12 +318,21 @@ def _chain3() -> ServoChain:
     return ServoChain.kinematic([1, 2, 3])
 
 
-def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, BusStats]:
+Counters = tuple[object, ...]
+
+
+def _counters(stats: BusStats) -> Counters:
+    lat = stats.latency
+    return (stats.transactions, stats.bytes_tx, stats.bytes_rx, stats.failures, lat.counts,
+            lat.count, lat.total_s, lat.min_s, lat.max_s)
+
+
+def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, Counters]:
     """A SYNC WRITE (``path``: the fast path's own coroutine, the general ``_execute``, or a
     caller of ``sync_write`` cancelled while its request crosses the line), then a READ: when
     each ended, what was read, and the bus's counters."""
 
-    async def main() -> tuple[float, float, int, BusStats]:
+    async def main() -> tuple[float, float, int, Counters]:
         loop = asyncio.get_running_loop()
         if not jump:
             loop.jump_to = lambda t: False  # type: ignore[attr-defined]
@@ -341,7 +352,7 @@ def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, BusStats]
                 await run(txn, loop)
             t1 = loop.time()
             value = await bus.read(2, "GOAL_POSITION")
-            return t1 - t0, loop.time() - t0, value, bus.stats
+            return t1 - t0, loop.time() - t0, value, _counters(bus.stats)
 
     return run_virtual(main())
 
@@ -349,6 +360,6 @@ def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, BusStats]
 def test_the_reply_less_fast_path_times_and_counts_as_the_general_path() -> None:
     for jump in (True, False):
         fast, general = _sync_then_read("fast", jump), _sync_then_read("general", jump)
-        assert fast == general and fast[2] == 501 and fast[3].transactions == 2
+        assert fast == general and fast[2] == 501 and fast[3][0] == 2
     cancelled, fast = _sync_then_read("cancelled", False), _sync_then_read("fast", False)
     assert cancelled[1:] == fast[1:]  # the actor finished the write; the READ came as late
