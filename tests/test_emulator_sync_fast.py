@@ -13,6 +13,7 @@ from hexa.emulator.registers import RegisterFile
 from hexa.emulator.servo import EmulatedServo
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import BROADCAST_ID, encode_instruction
+from hexa.servo.ax12 import AX12Bank
 from hexa.servo.shaft import DynamicShaft, dynamic_chain
 
 IDS = [1, 2, 3, 4, 5, 6]
@@ -210,3 +211,35 @@ def test_the_twin_style_shaft_gets_rows() -> None:
     index = chain._current_index()
     assert index.file is not None and index.file_shaft is chain.servo(1).shaft
     assert np.array_equal(index.row_of_id[1:7], range(6))
+
+
+limit = st.integers(0, 1023)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(limit, limit), min_size=3, max_size=3),
+       st.lists(st.tuples(st.integers(0, 2), st.integers(0, 1023)), min_size=1, max_size=6))
+def test_the_banks_batch_load_is_one_write_after_another(
+    limits: list[tuple[int, int]], writes: list[tuple[int, int]]
+) -> None:
+    """AX12Bank.load_goals clamps to the limits it holds (even CW > CCW, or limits the
+    memory no longer has) exactly as on_write's _load_motion does, servo by servo."""
+    banks, memories = [], []
+    for _ in range(2):
+        servos = [EmulatedServo(i + 1) for i in range(3)]
+        bank = AX12Bank(3, 0.001)
+        for i, (servo, (cw, ccw)) in enumerate(zip(servos, limits, strict=True)):
+            servo.set("CW_ANGLE_LIMIT", cw)
+            servo.set("CCW_ANGLE_LIMIT", max(ccw, 1) if cw == 0 else ccw)  # not wheel mode
+            bank.load(i, servo.memory)
+        banks.append(bank)
+        memories.append([s.memory for s in servos])
+    batch, single = banks
+    for row, goal in writes:
+        for memory in memories:
+            memory[row][30:32] = goal.to_bytes(2, "little")
+        assert batch.load_goals([row], [goal], [0])
+        single.on_write(row, memories[1][row], 30, 2)
+        assert batch.goal.tobytes() == single.goal.tobytes()
+        assert batch.setpoint.tobytes() == single.setpoint.tobytes()
+        assert batch._goal_word == single._goal_word

@@ -199,16 +199,17 @@ class AX12Bank:
         speed cap, and so no set-point profiling, changes on the way); returns False with
         nothing changed otherwise, for the caller to load servo by servo."""
         goal_words, speed_words = self._goal_word, self._speed_word
-        if list(map(speed_words.__getitem__, rows)) != list(speeds):
+        if [speed_words[i] for i in rows] != list(speeds):
             return False  # (a speed word of -1: never loaded)
         if self._any_wheel and any(self.wheel[i] for i in rows):
             return False
         limits, goal = self._limits, self.goal
-        for i, g in zip(rows, goals, strict=True):
+        for i, g in zip(rows, goals, strict=False):  # (one length: strict costs here)
             if goal_words[i] != g:
                 goal_words[i] = g
                 low, high = limits[i]
-                goal[i] = min(max(g, low), high)  # (element by element beats a fancy index)
+                value = low if low > g else g  # min(max(g, low), high), at a quarter of the cost
+                goal[i] = high if high < value else value  # (one by one beats a fancy index)
         if not self._profiled:
             np.copyto(self.setpoint, self.goal)
         return True
