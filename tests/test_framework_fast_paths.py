@@ -26,8 +26,9 @@ from hexa.gaits.motion import lerp, move_feet, smooth
 from hexa.kinematics import BodyKinematics, BodyPose, Vec3
 from hexa.protocol.control_table import AX12A
 from hexa.runtime import Robot
-from hexa.runtime.control_loop import ControlLoop
+from hexa.runtime.control_loop import ControlLoop, Tick, _new_tick
 from hexa.runtime.joints import JointOwnershipError, JointTable
+from hexa.runtime.odometry import Odometry
 from hexa.sim.virtual_time import VirtualTimeLoop, run_virtual
 from hexa.transports.loopback import LoopbackTransport
 
@@ -363,3 +364,29 @@ def test_the_reply_less_fast_path_times_and_counts_as_the_general_path() -> None
         assert fast == general and fast[2] == 501 and fast[3][0] == 2
     cancelled, fast = _sync_then_read("cancelled", False), _sync_then_read("fast", False)
     assert cancelled[1:] == fast[1:]  # the actor finished the write; the READ came as late
+
+
+# -- odometry and the tick record ------------------------------------------------------------
+
+ticks_ = st.floats(200, 800)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(list(STANCE)), ticks_, ticks_, ticks_, st.tuples(angle, angle, angle),
+       st.tuples(small, small, small))
+def test_foot_from_ticks_lands_where_to_world_puts_it(
+    leg: str, a: float, b: float, c: float, rpy: tuple[float, float, float],
+    xyz: tuple[float, float, float],
+) -> None:
+    odometry = Odometry(BODY, BodyPose(*xyz, *rpy))
+    placed = odometry.set_foot_from_ticks(leg, (a, b, c))
+    assert placed == odometry.body.to_world(BODY.legs[leg].foot_from_ticks((a, b, c)))
+    assert odometry.foot(leg) == placed
+
+
+def test_a_tick_built_from_its_slots_is_the_dataclasss_tick() -> None:
+    written, positions = {1: 500}, {2: 501}
+    fast = _new_tick(7, 0.028, written, positions, 0.0283)
+    assert fast == Tick(7, 0.028, written, positions, 0.0283) and type(fast) is Tick
+    with pytest.raises(AttributeError):
+        fast.index = 8  # type: ignore[misc]  # still frozen

@@ -311,23 +311,26 @@ def sync_write_packet(reg: Register, values: Mapping[int, int]) -> bytes:
     """The SYNC WRITE packet of ``values[id]`` to the writable ``reg`` (``ValueError`` for a
     value or id out of range, or too many servos).
 
-    A two-byte register (GOAL_POSITION, every control tick) whose ids and values are all in
-    range is packed in one call; anything else, errors included, goes through
+    A two-byte register whose range is ``0..k·256 + 255`` (GOAL_POSITION, every control tick)
+    is packed in one call, and the packed bytes are checked: every id at most ``MAX_ID``,
+    every value's high byte at most ``k`` (negative or oversized numbers, and anything but
+    ints, do not pack). Anything else, errors included, goes through
     :func:`sync_write_packet_general` — the same bytes.
     """
     n = len(values)
-    if reg.size == 2 and 0 < n <= (MAX_PARAMS - 2) // 3:
+    high = reg.maximum >> 8
+    if (reg.size == 2 and reg.minimum == 0 and reg.maximum & 0xFF == 0xFF
+            and 0 < n <= (MAX_PARAMS - 2) // 3):
         words = _SYNC_WORDS.get(n)
         if words is None:
             words = _SYNC_WORDS[n] = struct.Struct("<BBBBB" + "BH" * n)
-        if (min(values) >= 0 and max(values) <= MAX_ID
-                and reg.minimum <= min(values.values()) and max(values.values()) <= reg.maximum):
-            try:
-                body = words.pack(BROADCAST_ID, 3 * n + 4, Instruction.SYNC_WRITE, reg.address, 2,
-                                  *chain.from_iterable(values.items()))
-            except struct.error:  # not plain ints: the general path's error
-                pass
-            else:
+        try:
+            body = words.pack(BROADCAST_ID, 3 * n + 4, Instruction.SYNC_WRITE, reg.address, 2,
+                              *chain.from_iterable(values.items()))
+        except struct.error:  # a negative or oversized id or value, or not an int
+            pass
+        else:
+            if max(body[5::3]) <= MAX_ID and max(body[7::3]) <= high:
                 return HEADER + body + bytes((~sum(body) & 0xFF,))
     return sync_write_packet_general(reg, values)
 

@@ -239,7 +239,7 @@ class TransactionRunner(abc.ABC):
         packet = txn.packet
         parser = self._parser
         transport.reset_input()
-        if len(parser):
+        if parser._buf:  # len(parser), without its call
             parser.clear()
         transport.write(packet)
         start = loop.time()

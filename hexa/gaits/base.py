@@ -214,7 +214,7 @@ class Gait(abc.ABC):
         for k in range(1, swing.n_steps + 1):
             set_points = swing.set_point(k)
             joints.command_leg(owner, leg, set_points)
-            tick = await ctx.tick(read=reads)
+            tick = await ctx.tick(reads)
             odometry.set_foot_from_ticks(leg, set_points)
             if default_seam and ctx.detector is None:
                 continue

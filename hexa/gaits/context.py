@@ -75,7 +75,7 @@ class GaitContext:
 
         The control loop's own ``next_tick`` coroutine (no coroutine of its own around it:
         one frame less to resume at every tick)."""
-        return self.loop.next_tick(read=read)
+        return self.loop.next_tick(read)
 
     def publish(self, event: Event) -> None:
         """Publish ``event`` unless the event bus has closed (a run being torn down)."""

@@ -70,6 +70,26 @@ class Tick:
     """Loop-clock time the tick's bus traffic ended [s]."""
 
 
+_set_index, _set_time, _set_written, _set_positions, _set_finished = (
+    Tick.__dict__[name].__set__ for name in ("index", "time", "written", "positions", "finished")
+)
+
+
+def _new_tick(
+    index: int, time: float, written: Mapping[int, int], positions: Mapping[int, int],
+    finished: float,
+) -> Tick:
+    """``Tick(index, time, written, positions, finished)``: its slots filled directly, without
+    the frozen dataclass's ``__init__`` (one a tick)."""
+    tick: Tick = object.__new__(Tick)
+    _set_index(tick, index)
+    _set_time(tick, time)
+    _set_written(tick, written)
+    _set_positions(tick, positions)
+    _set_finished(tick, finished)
+    return tick
+
+
 class ControlLoop:
     """Runs the write → read → publish cycle every ``period_s`` over ``bus``.
 
@@ -301,7 +321,7 @@ class ControlLoop:
             positions = await self._read_all(reads) if reads else {}
             if self._jobs:
                 await self._run_jobs()
-            tick = Tick(self.ticks, start, written, positions, loop.time())
+            tick = _new_tick(self.ticks, start, written, positions, loop.time())
             self.ticks += 1
         except BaseException:
             self._waiters = waiters + self._waiters  # failed or cancelled with the others

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import asyncio
 import contextvars
+import functools
 import heapq
 import selectors
 from asyncio import base_events, format_helpers
@@ -130,6 +131,8 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         self._advance = advance
         # Timers due within this of now fire together; keep it far below any wire time.
         self._clock_resolution = 1e-9
+        # BaseEventLoop.create_future, without its Python frame (a waiter every tick)
+        self.create_future = functools.partial(asyncio.Future, loop=self)  # type: ignore[method-assign]
 
     def time(self) -> float:
         return self._now
@@ -158,7 +161,10 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
             heapq.heappop(scheduled)._scheduled = False  # type: ignore[attr-defined]
         if scheduled and scheduled[0].when() < t + self._clock_resolution:
             return False
-        self.advance_to(t)
+        if t > self._now:  # advance_to(t)
+            if self._advance is not None:
+                self._advance(t)
+            self._now = t
         return True
 
     def _selector_only_self_pipe(self) -> bool:
