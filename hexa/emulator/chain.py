@@ -109,6 +109,7 @@ class ServoChain:
     def __init__(self, servos: Iterable[EmulatedServo], baudrate: int = 1_000_000) -> None:
         self._servos = list(servos)
         self._baudrate = baudrate
+        self._byte_time_s = BITS_PER_BYTE / baudrate
         self.faults: ReplyFaults | None = None
         """Consulted per reply when set (see :class:`ReplyFaults`)."""
         self.parser = InstructionParser()
@@ -122,6 +123,7 @@ class ServoChain:
     @baudrate.setter
     def baudrate(self, value: int) -> None:
         self._baudrate = value
+        self._byte_time_s = BITS_PER_BYTE / value
         self._index = None
 
     @classmethod
@@ -147,7 +149,7 @@ class ServoChain:
     @property
     def byte_time_s(self) -> float:
         """Time one byte occupies the wire at the line's baud rate."""
-        return BITS_PER_BYTE / self.baudrate
+        return self._byte_time_s
 
     def servo(self, servo_id: int) -> EmulatedServo:
         """The servo currently answering to ``servo_id``; ``KeyError`` if none."""
@@ -172,7 +174,9 @@ class ServoChain:
         parser = self.parser
         if parser.whole(data, now):  # one write, one instruction: the usual case
             if data[2] == BROADCAST_ID and data[4] == _SYNC_WRITE:
-                index = self._current_index()
+                index = self._index
+                if index is None or index.epoch != Identity.epoch:
+                    index = self._current_index()
                 for advance in index.advancers:
                     advance(now)
                 self._sync_write(index, bytes(data[5:-1]), now)

@@ -54,8 +54,9 @@ class StatusPublisher:
         self._hot_now = np.zeros(n, dtype=bool)
         self._temperature = np.zeros(n)
         self._temperature_bytes = np.zeros(n, dtype=np.uint8)
-        self._judged = -1
-        """The bank's thermal epoch when temperature and alarms were last brought up to date."""
+        self.judged = -1
+        """The bank's thermal epoch when temperature and alarms were last brought up to date
+        (while it is the bank's, :meth:`publish_state` has nothing to do)."""
 
     def publish(self, position: F64, speed: F64) -> None:
         """Write Present Position/Speed/Load/Voltage/Temperature and Moving of every servo."""
@@ -65,14 +66,14 @@ class StatusPublisher:
         table[:, STATUS_START:STATUS_END] = block
         table[:, MOVING_ADDRESS] = self.bank.moving(speed)
         self._check_hot()
-        self._judged = self.bank.thermal_epoch
+        self.judged = self.bank.thermal_epoch
 
     def publish_state(self) -> None:
         """Write only Present Temperature (what the error state needs); raise or clear the
         Overheating alarm."""
-        if self.bank.thermal_epoch == self._judged:
+        if self.bank.thermal_epoch == self.judged:
             return
-        self._judged = self.bank.thermal_epoch
+        self.judged = self.bank.thermal_epoch
         t = self._temperature
         np.rint(self.bank.temperature, out=t)
         np.maximum(t, 0.0, out=t)

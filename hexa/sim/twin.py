@@ -17,6 +17,7 @@ offers a loopback transport plus the ``advance`` callback for
 from __future__ import annotations
 
 import struct
+from typing import TYPE_CHECKING
 
 from hexa.config.robot import RobotDescription
 from hexa.config.sim import SimConfig
@@ -34,6 +35,9 @@ from hexa.servo.shaft import (
 from hexa.sim.terrain import Terrain
 from hexa.sim.world import World
 from hexa.transports.loopback import LoopbackTransport
+
+if TYPE_CHECKING:
+    from hexa.emulator.registers import StoredGoals
 
 _WORDS = struct.Struct("<HHH")
 """Present Position, Speed and Load: three little-endian words from address 36."""
@@ -101,9 +105,12 @@ class TwinShaft(BankSyncWrites):
         :meth:`refresh`, i.e. until a servo is asked something."""
         world = self.world
         world.advance_to(now)
-        if world.steps != self._judged:
-            self._publisher.publish_state()
-            self._judged = world.steps
+        steps = world.steps
+        if steps != self._judged:
+            self._judged = steps
+            publisher = self._publisher
+            if publisher.judged != world.bank.thermal_epoch:  # (publish_state's own test)
+                publisher.publish_state()
 
     def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
         i = self._index.get(id(servo))
@@ -117,6 +124,14 @@ class TwinShaft(BankSyncWrites):
     @property
     def sync_bank(self) -> AX12Bank:
         return self.world.bank
+
+    def on_sync_write_rows(self, stored: StoredGoals, address: int, length: int,
+                           now: float) -> None:
+        """:meth:`BankSyncWrites.on_sync_write_rows` without its steps that do nothing here
+        (the world needs no bringing to ``now`` first: the chain's ``advance`` did it)."""
+        if not self.world.bank.load_goals(*stored):
+            for i in sorted(stored[0]):
+                self.on_write(self.servos[i], address, length, now)
 
 
 class Twin:

@@ -67,31 +67,38 @@ class LoopbackTransport(Transport):
         self._wake()
 
     def write(self, data: bytes) -> None:
-        loop = self._require_open()
+        loop = self._loop
+        if loop is None:
+            raise TransportError("not open", port=self.port)
         if not data:
             return
         request = bytes(data)
         now = loop.time()
+        chain = self.chain
         if not self.wire_timing:
-            for reply in self.chain.receive(request, now=now):
+            for reply in chain.receive(request, now):
                 self._pending.append((now, reply.data))
             self._wake()
             return
-        byte_time = self.chain.byte_time_s
+        byte_time = chain.byte_time_s
         start = now
-        if self._line_free_at > now:
+        line_free = self._line_free_at
+        if line_free > now:
             # The line is busy only while reply bytes cross it, not while a servo waits out
             # its (possibly fault-delayed) return delay.
             for arrival, reply_bytes in self._pending:
                 if arrival - len(reply_bytes) * byte_time <= now < arrival:
                     start = arrival
         end = start + len(request) * byte_time
-        line_free = max(end, self._line_free_at)
-        for reply in self.chain.receive(request, now=end):
+        if end > line_free:  # max(end, line_free)
+            line_free = end
+        for reply in chain.receive(request, end):
             line_free = max(end + reply.delay_s, line_free) + len(reply.data) * byte_time
             self._pending.append((line_free, reply.data))
         self._line_free_at = line_free
-        self._wake()  # a reader waiting for the deadline re-arms for this reply
+        waiter = self._waiter  # a reader waiting for the deadline re-arms for this reply
+        if waiter is not None and not waiter.done():
+            waiter.set_result(None)
 
     async def read(self, deadline: float) -> bytes:
         loop = self._require_open()
