@@ -243,3 +243,47 @@ def test_the_banks_batch_load_is_one_write_after_another(
         assert batch.goal.tobytes() == single.goal.tobytes()
         assert batch.setpoint.tobytes() == single.setpoint.tobytes()
         assert batch._goal_word == single._goal_word
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.lists(st.lists(st.tuples(st.integers(0, 19), st.integers(-40, 40), word),
+                         min_size=1, max_size=8), min_size=1, max_size=4),
+       st.sampled_from([2, 4]))
+def test_the_twin_takes_a_sync_write_as_its_servos_would(
+    writes: list[list[tuple[int, int, int]]], length: int
+) -> None:
+    """TwinShaft's rows path (advance, register file, bank rows) against every servo
+    handling the frame and telling the twin on_write by on_write: same memory, same bank,
+    same physics afterwards. Ids 0 and 19 are nobody; offsets move goals off the stance,
+    some past the angle limits set on one servo."""
+    from hexa.config.robot import RobotDescription
+    from hexa.sim.twin import Twin
+
+    robot = RobotDescription()
+    twins = Twin(robot), Twin(robot)
+    for twin in twins:
+        twin.servo(7).set("CW_ANGLE_LIMIT", 400)
+        twin.servo(7).set("CCW_ANGLE_LIMIT", 620)
+        twin.world.bank.load(twin.servos.index(twin.servo(7)), twin.servo(7).memory)
+    fast, slow = twins
+    now = 0.0
+    for parts in writes:
+        now += 0.004
+        stance = {s.id: s.get("GOAL_POSITION") for s in fast.servos}
+        slices = [(i, stance.get(i, 512) + offset, speed) for i, offset, speed in parts]
+        packet = _packet(length, slices)
+        assert fast.chain.receive(packet, now) == []
+        slow.shaft.advance(now)
+        for frame in InstructionParser().feed(packet):
+            for servo in slow.servos:
+                assert servo.handle(frame, now) is None
+        for a, b in zip(fast.servos, slow.servos, strict=True):
+            assert bytes(a.memory) == bytes(b.memory), a.id
+        for name in BANK_STATE:
+            assert (getattr(fast.world.bank, name).tobytes()
+                    == getattr(slow.world.bank, name).tobytes()), name
+    for twin in twins:
+        twin.shaft.refresh(now + 0.02)
+    assert fast.world.data.qpos.tobytes() == slow.world.data.qpos.tobytes()
+    for a, b in zip(fast.servos, slow.servos, strict=True):
+        assert bytes(a.memory) == bytes(b.memory), a.id
