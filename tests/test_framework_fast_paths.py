@@ -25,6 +25,13 @@ from hexa.errors import KinematicsError
 from hexa.gaits.motion import lerp, move_feet, smooth
 from hexa.kinematics import BodyKinematics, BodyPose, Vec3
 from hexa.protocol.control_table import AX12A
+from hexa.protocol.packet import (
+    HEADER,
+    PacketParser,
+    checksum,
+    encode_instruction,
+    encode_status,
+)
 from hexa.runtime import Robot
 from hexa.runtime.control_loop import ControlLoop, Tick, _new_tick
 from hexa.runtime.joints import JointOwnershipError, JointTable
@@ -390,3 +397,16 @@ def test_a_tick_built_from_its_slots_is_the_dataclasss_tick() -> None:
     assert fast == Tick(7, 0.028, written, positions, 0.0283) and type(fast) is Tick
     with pytest.raises(AttributeError):
         fast.index = 8  # type: ignore[misc]  # still frozen
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 0xFE), st.integers(0, 0xFF), st.binary(max_size=250))
+def test_a_frame_is_header_body_and_the_checksum_of_the_body(
+    servo_id: int, code: int, params: bytes
+) -> None:
+    body = bytes((servo_id, len(params) + 2, code)) + params
+    expected = HEADER + body + bytes((checksum(body),))
+    assert encode_instruction(servo_id, code, params) == expected
+    assert encode_status(servo_id, code, bytearray(params)) == expected
+    assert encode_instruction(servo_id, code, list(params)) == expected  # type: ignore[arg-type]
+    assert PacketParser().feed(expected)[0].params == params

@@ -172,7 +172,7 @@ class BusOperations(abc.ABC):
         self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None
     ) -> int:
         """The value of ``register`` (decoded little-endian by its size)."""
-        reg = self.register(register)
+        reg = register if type(register) is Register else self.register(register)
         data = await self.read_bytes(servo_id, reg.address, reg.size, raise_on_error=raise_on_error)
         return int.from_bytes(data, "little")
 

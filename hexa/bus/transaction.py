@@ -11,7 +11,7 @@ from hexa.bus.retry import RetryPolicy
 from hexa.bus.stats import StatsRecorder
 from hexa.bus.timing import Timing, byte_time
 from hexa.errors import BusTimeout, CorruptReply
-from hexa.protocol.packet import HEADER, OVERHEAD, PacketParser, StatusPacket, checksum
+from hexa.protocol.packet import HEADER, OVERHEAD, PacketParser, StatusPacket
 from hexa.transports.base import Transport
 
 LATE_REPLY_WINDOW = 2.0
@@ -275,7 +275,7 @@ class TransactionRunner(abc.ABC):
             or data[3] != params + 2
             or len(self._parser)
             or data.find(HEADER, 2) >= 0  # a packet could start inside: the parser's call
-            or checksum(data[2:-1]) != data[-1]
+            or (~sum(data[2:-1]) & 0xFF) != data[-1]  # checksum(data[2:-1])
         ):
             return None
         self._rec.bytes_rx += len(data)

@@ -27,10 +27,13 @@ def checksum(body: bytes | bytearray) -> int:
 def _frame(servo_id: int, code: int, params: bytes | bytearray) -> bytes:
     if not 0 <= servo_id <= 0xFE:
         raise ValueError(f"servo id {servo_id} outside 0..254")
-    if len(params) > MAX_PARAMS:
-        raise ValueError(f"{len(params)} parameters exceed {MAX_PARAMS}")
-    body = bytes((servo_id, len(params) + 2, code)) + bytes(params)
-    return HEADER + body + bytes((checksum(body),))
+    n = len(params)
+    if n > MAX_PARAMS:
+        raise ValueError(f"{n} parameters exceed {MAX_PARAMS}")
+    if type(params) is not bytes and type(params) is not bytearray:
+        params = bytes(params)
+    body = bytes((servo_id, n + 2, code)) + params
+    return HEADER + body + bytes((~sum(body) & 0xFF,))  # checksum(body)
 
 
 def encode_instruction(servo_id: int, instruction: int, params: bytes | bytearray = b"") -> bytes:

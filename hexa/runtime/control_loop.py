@@ -119,6 +119,7 @@ class ControlLoop:
         self._position_register = position_register
         self._goal_register = goal_register
         self._goal: Register | None = None
+        self._position: Register | None = None
         self._ticker = clock.Ticker(period_s)
         self._jump: Callable[[float], bool] | None = None
         """The virtual-time loop's ``jump_to`` (``None`` on a wall-clock loop)."""
@@ -357,7 +358,10 @@ class ControlLoop:
 
     async def _read(self, sid: int) -> int | None:
         try:
-            value = await self.bus.read(sid, self._position_register)
+            reg = self._position
+            if reg is None:
+                reg = self._position = self.bus.register(self._position_register)
+            value = await self.bus.read(sid, reg)
         except (BusTimeout, CorruptReply) as exc:
             self.missed_reads += 1
             missed = self._missed.get(sid, 0) + 1

@@ -77,12 +77,13 @@ class OverloadWatch:
         self.reported: set[int] = set()
         self.overloads = 0
         self._next = 0
+        self._rows = [ctx.joints.row(sid) for sid in ctx.joints.ids]
+        """The joint table's rows in its order (their owners read at every tick)."""
 
     def _stance_ids(self) -> list[int]:
-        joints = self.ctx.joints
         return [
-            sid for sid in joints.ids
-            if not (joints.owner_of(sid) or "").startswith("swing:")
+            row.servo_id for row in self._rows
+            if not (row.owner or "").startswith("swing:")
         ]
 
     def _pick(self) -> list[int]:
