@@ -173,6 +173,34 @@ def test_control_loop_ticks_at_the_instants_of_plain_sleeps() -> None:
     assert all(b > a for a, b in itertools.pairwise(stamps[::2]))
 
 
+def test_a_cancelled_tick_future_disturbs_no_other_waiter() -> None:
+    """GaitContext.tick hands out the loop's tick future itself (no next_tick coroutine):
+    cancelling the task awaiting one leaves the others and the next ticks alone."""
+
+    async def main() -> tuple[int, int, int]:
+        joints = JointTable(ROBOT)
+        async with Bus(LoopbackTransport(ServoChain.kinematic(ROBOT.servo_ids))) as bus:
+            loop = ControlLoop(bus, joints, 0.004)
+            with pytest.raises(RuntimeError, match="not running"):
+                loop.tick_future()
+            async with loop:
+
+                async def wait() -> Tick:
+                    return await loop.tick_future(read=[2])
+
+                a, b = asyncio.create_task(wait()), asyncio.create_task(wait())
+                await asyncio.sleep(0)
+                a.cancel()
+                tick = await b
+                with pytest.raises(asyncio.CancelledError):
+                    await a
+                later = await loop.next_tick()
+                return tick.index, len(tick.positions), later.index
+
+    index, read, later = run_virtual(main())
+    assert read == 1 and later == index + 1
+
+
 # -- kinematics -------------------------------------------------------------------------------
 
 BODY = BodyKinematics(ROBOT)

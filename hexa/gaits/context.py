@@ -8,9 +8,9 @@ It has no bus: phase coroutines never talk to servos directly.
 
 from __future__ import annotations
 
-from collections.abc import Coroutine
+from collections.abc import Awaitable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from hexa import clock
 from hexa.events import Event
@@ -70,12 +70,13 @@ class GaitContext:
         """How many control ticks ``duration_s`` lasts (at least one)."""
         return max(1, round(duration_s / self.t_con))
 
-    def tick(self, read: tuple[int, ...] | list[int] = ()) -> Coroutine[Any, Any, Tick]:
+    def tick(self, read: tuple[int, ...] | list[int] = ()) -> Awaitable[Tick]:
         """Wait for the next control tick (reading ``read``): ``await ctx.tick()``.
 
-        The control loop's own ``next_tick`` coroutine (no coroutine of its own around it:
-        one frame less to resume at every tick)."""
-        return self.loop.next_tick(read)
+        The control loop's :meth:`~hexa.runtime.control_loop.ControlLoop.tick_future`: the
+        awaited future itself, no coroutine around it (one frame less to resume at every
+        tick); cancelling the awaiting task disturbs no other waiter."""
+        return self.loop.tick_future(read)
 
     def publish(self, event: Event) -> None:
         """Publish ``event`` unless the event bus has closed (a run being torn down)."""

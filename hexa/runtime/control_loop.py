@@ -197,6 +197,19 @@ class ControlLoop:
         Cancelling one waiter never disturbs the others. Raises the loop's failure (e.g.
         :class:`SafeStop`) if it died, ``RuntimeError`` if it is not running.
         """
+        waiter = self.tick_future(read)
+        try:
+            return await waiter
+        except BaseException:  # cancelled: leave the others' list as it was, less this one
+            if waiter in self._waiters:
+                self._waiters.remove(waiter)
+            raise
+
+    def tick_future(self, read: Iterable[int] = ()) -> asyncio.Future[Tick]:
+        """The future :meth:`next_tick` awaits, to await directly (``await loop.tick_future()``:
+        no coroutine around it). ``read`` joins the next tick's read set; raises at once what
+        :meth:`next_tick` raises. Cancelled, it disturbs no other waiter: the loop skips it
+        (it stays listed until that tick)."""
         if self._failure is not None:
             raise self._failure
         task = self._task
@@ -206,12 +219,7 @@ class ControlLoop:
             self._reads.update(read)
         waiter: asyncio.Future[Tick] = self._create_future()
         self._waiters.append(waiter)
-        try:
-            return await waiter
-        except BaseException:  # cancelled: leave the others' list as it was, less this one
-            if waiter in self._waiters:
-                self._waiters.remove(waiter)
-            raise
+        return waiter
 
     async def on_bus(self, job: Callable[[BusOperations], Awaitable[T]]) -> T:
         """Run ``job(bus)`` inside the next tick, after its reads, and return its result.
