@@ -162,7 +162,7 @@ def test_the_word_store_is_the_byte_store(
         servos[4].set("CCW_ANGLE_LIMIT", 0)
         files.append(RegisterFile(servos))
     words, by_bytes = files
-    by_bytes._words = None
+    by_bytes.words = None
     row_of_id = [-1] * 256
     for row, servo_id in enumerate(IDS):
         row_of_id[servo_id] = row

@@ -56,7 +56,8 @@ class _Index:
     servo's id, baud rate or shaft changes (:class:`~hexa.emulator.servo.Identity`)."""
 
     __slots__ = ("advancers", "alarms_judged", "by_id", "epoch", "file", "file_shaft",
-                 "listening", "refreshers", "row_of_id", "servo_refreshers", "shafts")
+                 "listening", "refreshers", "row_of_id", "servo_refreshers", "shafts",
+                 "take_goals")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
@@ -86,6 +87,9 @@ class _Index:
         self.row_of_id = [-1] * 256
         self.file_shaft: Any = None
         """The one shaft of every servo in :attr:`file`, if it takes rows at once."""
+        self.take_goals: Any = None
+        """That shaft's ``take_goal_positions(file, params, row_of_id)``, if it has one: a
+        SYNC WRITE of Goal Positions stored and loaded in one pass (False: it did nothing)."""
         files = {id(s.registers) for s in self.listening}
         ids = {s.id for s in self.listening}
         first = self.listening[0].registers if self.listening else None
@@ -97,6 +101,7 @@ class _Index:
             shaft = first.servos[0].shaft
             if len(owners) == 1 and hasattr(shaft, "on_sync_write_rows"):
                 self.file_shaft = shaft
+                self.take_goals = getattr(shaft, "take_goal_positions", None)
 
 
 class ServoChain:
@@ -245,6 +250,12 @@ class ServoChain:
         if length == 0 or (len(params) - 2) % (length + 1):
             return
         file = index.file
+        if length == 2 and address == GOAL_ADDRESS and index.take_goals is not None and (
+            index.take_goals(file, params, index.row_of_id)
+        ):  # the usual case, in one pass
+            if StaleAlarms.epoch != index.alarms_judged:
+                ServoChain._judge_alarms(index)
+            return
         if file is not None and address == GOAL_ADDRESS and length in (2, 4):
             stored = file.store_goals(params, length, index.row_of_id)
             if stored is not None:  # the rest of a SYNC WRITE of set points a file stored

@@ -51,11 +51,11 @@ class RegisterFile:
             start = row * size
             self.buffer[start : start + size] = servo.memory
             servo.attach_memory(view[start : start + size], self, row)
-        self._words: memoryview | None = None
+        self.words: memoryview | None = None
         """The buffer as native 16-bit words, when those are the table's little-endian words
         (even row size, little-endian host): the set-point path reads and writes them whole."""
         if size % 2 == 0 and sys.byteorder == "little":
-            self._words = view.cast("H")
+            self.words = view.cast("H")
 
     def store_goals(
         self, params: bytes, length: int, row_of_id: Sequence[int]
@@ -72,7 +72,7 @@ class RegisterFile:
         ids = params[2::step]
         if len(set(ids)) != len(ids):
             return None
-        words = self._words
+        words = self.words
         if words is None:
             return self._store_goal_bytes(params, length, row_of_id)
         half = self.size // 2

@@ -8,6 +8,7 @@ the servo is memory and protocol, these move its shaft with the AX-12A law.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
@@ -20,7 +21,7 @@ from hexa.servo.ax12 import F64, TICKS_PER_RAD, AX12Bank
 
 if TYPE_CHECKING:
     from hexa.emulator.chain import ServoChain
-    from hexa.emulator.registers import StoredGoals
+    from hexa.emulator.registers import RegisterFile, StoredGoals
     from hexa.emulator.servo import EmulatedServo
 
 STATUS_START, STATUS_END, MOVING_ADDRESS = 36, 44, 46
@@ -28,6 +29,11 @@ STATUS_START, STATUS_END, MOVING_ADDRESS = 36, 44, 46
 VOLTAGE_ADDRESS, TEMPERATURE_ADDRESS = 42, 43
 GOAL_ADDRESS = 30
 """Goal Position (2 bytes), followed by Moving Speed (2 bytes)."""
+MAX_GOAL = 1023
+_CW_WORD, _CCW_WORD, _GOAL_WORD, _SPEED_WORD = 3, 4, 15, 16
+"""CW/CCW Angle Limit, Goal Position, Moving Speed: word offsets in a control-table row."""
+_GOAL_SLICE = struct.Struct("<BH")
+"""A SYNC WRITE slice of Goal Position: id, word."""
 HEAT_EVERY = 10
 """Steps between thermal updates (the winding's time constant is tens of seconds)."""
 
@@ -165,6 +171,50 @@ class BankSyncWrites:
         if not self.sync_bank.load_goals(*stored):
             for i in sorted(stored[0]):
                 self.on_write(self.servos[i], address, length, now)
+
+    def take_goal_positions(
+        self, file: RegisterFile, params: bytes, row_of_id: Sequence[int]
+    ) -> bool:
+        """A SYNC WRITE of Goal Positions alone (``params``: address, 2, then id and goal
+        word per servo) that ``file`` (rows = bank rows) would store whole and the bank
+        take at once, stored and loaded in one pass, once the chain has brought this model
+        to the packet's instant. That is: distinct ids, each goal within 0..1023 and its
+        servo's angle limits, no servo in wheel mode or with a Moving Speed the bank has
+        not loaded. False, with nothing changed, otherwise: then the general path
+        (:meth:`RegisterFile.store_goals`, :meth:`on_sync_write_rows`) decides."""
+        words = file.words
+        ids = params[2::3]
+        if words is None or len(set(ids)) != len(ids):
+            return False
+        bank = self.sync_bank
+        # The bank's per-servo bookkeeping, read and written as load_goals does.
+        speed_words, goal_words, wheel = bank._speed_word, bank._goal_word, bank.wheel
+        any_wheel = bank._any_wheel
+        half = file.size // 2
+        taken: list[tuple[int, int, int]] = []
+        for servo_id, goal in _GOAL_SLICE.iter_unpack(params[2:]):
+            row = row_of_id[servo_id]
+            if row < 0:
+                continue
+            base = row * half
+            if not (goal <= MAX_GOAL and words[base + _CW_WORD] <= goal <= words[base + _CCW_WORD]):
+                return False
+            if speed_words[row] != words[base + _SPEED_WORD] or (any_wheel and wheel[row]):
+                return False
+            taken.append((row, goal, base))
+        if not taken:
+            return True
+        limits, goal_array = bank._limits, bank.goal
+        for row, goal, base in taken:
+            words[base + _GOAL_WORD] = goal
+            if goal_words[row] != goal:
+                goal_words[row] = goal
+                low, high = limits[row]
+                value = low if low > goal else goal  # AX12Bank.load_goals' clamp
+                goal_array[row] = high if high < value else value
+        if not bank._profiled:
+            np.copyto(bank.setpoint, goal_array)
+        return True
 
 
 class DynamicShaft(BankSyncWrites):
