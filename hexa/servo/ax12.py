@@ -211,7 +211,7 @@ class AX12Bank:
                 value = low if low > g else g  # min(max(g, low), high), at a quarter of the cost
                 goal[i] = high if high < value else value  # (one by one beats a fancy index)
         if not self._profiled:
-            np.copyto(self.setpoint, self.goal)
+            self.setpoint[...] = goal  # np.copyto, without its Python-level dispatch
         return True
 
     def on_write(self, i: int, memory: Buffer, address: int, length: int) -> bool:

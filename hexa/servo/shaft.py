@@ -213,7 +213,7 @@ class BankSyncWrites:
                 value = low if low > goal else goal  # AX12Bank.load_goals' clamp
                 goal_array[row] = high if high < value else value
         if not bank._profiled:
-            np.copyto(bank.setpoint, goal_array)
+            bank.setpoint[...] = goal_array  # np.copyto, without its Python-level dispatch
         return True
 
 
