@@ -59,8 +59,7 @@ class LegKinematics:
     Methods ending in ``_local`` work in the leg's mount frame; the others in the trunk frame.
     """
 
-    __slots__ = ("_cos", "_fast", "_ik", "_offsets", "_sin", "leg", "links", "mount", "name",
-                 "servo_ids")
+    __slots__ = ("_cos", "_fk", "_ik", "_sin", "leg", "links", "mount", "name", "servo_ids")
 
     def __init__(self, leg: LegDescription, links: LinkDescription) -> None:
         self.leg = leg
@@ -72,12 +71,6 @@ class LegKinematics:
         self._sin = math.sin(yaw)
         self.servo_ids = (leg.coxa.id, leg.femur.id, leg.tibia.id)
         lo, hi = self.reach
-        self._fast = (
-            links.coxa_length, links.femur_length, links.tibia_length, lo, hi,
-            tuple((CENTER_TICK + s.offset, s.direction, s.min_tick, s.max_tick)
-                  for s in leg.servos),
-        )
-        """The constants :meth:`foot_from_ticks` needs, as plain floats and ints."""
         l2, l3 = links.femur_length, links.tibia_length
         self._ik = (
             self.mount[0], self.mount[1], self.mount[2], self._cos, self._sin, -self._sin,
@@ -89,7 +82,12 @@ class LegKinematics:
         )
         """What :meth:`set_points` computes with: its constants (and the products of
         constants its formulas take), in one flat tuple."""
-        self._offsets = (leg.coxa.offset, leg.femur.offset, leg.tibia.offset)
+        self._fk = (
+            links.coxa_length, l2, l3, *(s.direction for s in leg.servos),
+            leg.coxa.offset, leg.femur.offset, leg.tibia.offset,
+            self._cos, self._sin, *self.mount,
+        )
+        """What :meth:`foot_from_ticks` computes with, in one flat tuple."""
 
     # -- frames -----------------------------------------------------------------------------
 
@@ -217,13 +215,11 @@ class LegKinematics:
     def foot_from_ticks(self, ticks: JointTicks | tuple[float, float, float]) -> Vec3:
         """Trunk-frame foot position for servo positions in ticks (e.g. present positions):
         ``fk(from_ticks(ticks))``, written out with the same arithmetic."""
-        l1, l2, l3, _, _, ((_, s0, _, _), (_, s1, _, _), (_, s2, _, _)) = self._fast
-        o0, o1, o2 = self._offsets
+        l1, l2, l3, s0, s1, s2, o0, o1, o2, cy, sy, mx, my, mz = self._fk
         c = s0 * (ticks[0] - CENTER_TICK - o0) * TICK_RAD
         f = s1 * (ticks[1] - CENTER_TICK - o1) * TICK_RAD
         t = s2 * (ticks[2] - CENTER_TICK - o2) * TICK_RAD
-        r = l1 + l2 * math.cos(f) + l3 * math.cos(f + t)
-        z = l2 * math.sin(f) + l3 * math.sin(f + t)
-        q0, q1 = r * math.cos(c), r * math.sin(c)
-        cy, sy, mount = self._cos, self._sin, self.mount
-        return (cy * q0 - sy * q1 + mount[0], sy * q0 + cy * q1 + mount[1], z + mount[2])
+        r = l1 + l2 * _cos(f) + l3 * _cos(f + t)
+        z = l2 * _sin(f) + l3 * _sin(f + t)
+        q0, q1 = r * _cos(c), r * _sin(c)
+        return (cy * q0 - sy * q1 + mx, sy * q0 + cy * q1 + my, z + mz)

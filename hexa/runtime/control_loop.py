@@ -29,7 +29,7 @@ import asyncio
 import contextlib
 import statistics
 import types
-from collections.abc import Awaitable, Callable, Coroutine, Generator, Iterable, Mapping
+from collections.abc import Awaitable, Callable, Generator, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -263,12 +263,57 @@ class ControlLoop:
 
     async def _run(self) -> None:
         loop = asyncio.get_running_loop()
+        ticker, jump, joints = self._ticker, self._jump, self.joints
         try:
             while True:
-                sleep = self._wait_deadline(loop)
-                if sleep is not None:
-                    await sleep
-                await self._one_tick(loop)
+                # What ``await self._ticker.tick()`` does, without its coroutines: the next
+                # deadline (an overrun counted), then the sleep clock.sleep_until would take.
+                # On a virtual-time loop with nothing else due the clock moves straight to the
+                # instant that sleep would wake at, and there is no yield either: the loop
+                # iteration its wake-up would take runs nothing but this task.
+                t = loop.time()
+                deadline = ticker.next_deadline(t)
+                if deadline is not None:
+                    delay = deadline - t
+                    if delay > 0 and (jump is None or not jump(t + ((t + delay) - t))):
+                        await asyncio.sleep(delay)
+                ticker.ticks += 1
+                # the tick: write the changed set points, read the read set, publish
+                start = loop.time()
+                last = self._last_start
+                if last is not None:
+                    periods = self._periods
+                    periods.append(start - last)
+                    if len(periods) >= MAX_PERIOD_SAMPLES:
+                        del periods[::2]
+                self._last_start = start
+                waiters, reads = self._waiters, self._reads
+                self._waiters, self._reads = [], set()
+                try:
+                    written = joints.changed()
+                    if written:
+                        # one SYNC WRITE (sync_write checks and encodes the goals in one
+                        # pass; the register is looked up once per loop)
+                        reg = self._goal
+                        if reg is None:
+                            reg = self._goal = self.bus.register(self._goal_register)
+                        await self.bus.sync_write(reg, written)
+                        joints.mark_written(written)
+                        self.writes += 1
+                    positions = await self._read_all(reads) if reads else {}
+                    if self._jobs:
+                        await self._run_jobs()
+                    tick = _new_tick(self.ticks, start, written, positions, loop.time())
+                    self.ticks += 1
+                except BaseException:
+                    self._waiters = waiters + self._waiters  # failed or cancelled with the rest
+                    raise
+                for waiter in waiters:
+                    if not waiter.done():
+                        waiter.set_result(tick)
+                if self._listeners:
+                    for listener in tuple(self._listeners):
+                        listener(tick)
                 await _yield()  # let the woken coroutines command the next tick
         except Exception as exc:  # kept for stop() and the waiters, not left in the task
             self._failure = exc
@@ -278,69 +323,6 @@ class ControlLoop:
             for waiter in waiters:
                 if not waiter.done():
                     waiter.set_exception(exc)
-
-    def _wait_deadline(
-        self, loop: asyncio.AbstractEventLoop
-    ) -> Coroutine[Any, Any, None] | None:
-        """What ``await self._ticker.tick()`` does, without its coroutines: the ticker's
-        next deadline (an overrun counted), then the sleep :func:`clock.sleep_until` would
-        take. On a virtual-time loop with nothing else due the clock moves straight to the
-        instant that sleep would wake at and nothing is returned: no yield either, as the
-        loop iteration the wake-up would take runs nothing but this task. Else the sleep to
-        await is returned."""
-        ticker = self._ticker
-        t = loop.time()
-        deadline = ticker.next_deadline(t)
-        if deadline is not None:
-            delay = deadline - t
-            if delay > 0:
-                jump = self._jump
-                if jump is None or not jump(t + ((t + delay) - t)):
-                    return self._sleep_then_count(delay)
-        ticker.ticks += 1
-        return None
-
-    async def _sleep_then_count(self, delay: float) -> None:
-        await asyncio.sleep(delay)
-        self._ticker.ticks += 1
-
-    async def _one_tick(self, loop: asyncio.AbstractEventLoop) -> None:
-        start = loop.time()
-        last = self._last_start
-        if last is not None:
-            periods = self._periods
-            periods.append(start - last)
-            if len(periods) >= MAX_PERIOD_SAMPLES:
-                del periods[::2]
-        self._last_start = start
-        waiters, reads = self._waiters, self._reads
-        self._waiters, self._reads = [], set()
-        try:
-            joints = self.joints
-            written = joints.changed()
-            if written:
-                # one SYNC WRITE (sync_write checks and encodes the goals in one pass; the
-                # register is looked up once per loop)
-                reg = self._goal
-                if reg is None:
-                    reg = self._goal = self.bus.register(self._goal_register)
-                await self.bus.sync_write(reg, written)
-                joints.mark_written(written)
-                self.writes += 1
-            positions = await self._read_all(reads) if reads else {}
-            if self._jobs:
-                await self._run_jobs()
-            tick = _new_tick(self.ticks, start, written, positions, loop.time())
-            self.ticks += 1
-        except BaseException:
-            self._waiters = waiters + self._waiters  # failed or cancelled with the others
-            raise
-        for waiter in waiters:
-            if not waiter.done():
-                waiter.set_result(tick)
-        if self._listeners:
-            for listener in tuple(self._listeners):
-                listener(tick)
 
     async def _read_all(self, reads: set[int]) -> dict[int, int]:
         """This tick's READs, in ascending id order (a failed one left out)."""
