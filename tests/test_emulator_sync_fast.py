@@ -287,3 +287,27 @@ def test_the_twin_takes_a_sync_write_as_its_servos_would(
     assert fast.world.data.qpos.tobytes() == slow.world.data.qpos.tobytes()
     for a, b in zip(fast.servos, slow.servos, strict=True):
         assert bytes(a.memory) == bytes(b.memory), a.id
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.one_of(st.floats(-20, 300), st.sampled_from([0.5, 37.5, 38.5, 70.0, 255.5])),
+                min_size=6, max_size=6))
+def test_publish_state_writes_the_temperature_publish_writes(temps: list[float]) -> None:
+    """The SYNC WRITE's temperature-only publish (clipped against arrays) and the full one
+    (the bank's status block) put the same Present Temperature bytes and alarms in memory."""
+    from hexa.servo.shaft import StatusPublisher
+
+    publishers = []
+    for _ in range(2):
+        servos = [EmulatedServo(i) for i in IDS]
+        bank = AX12Bank(len(IDS), 0.001)
+        bank.temperature[:] = temps
+        bank.thermal_epoch += 1
+        publishers.append(StatusPublisher(servos, bank))
+    quick, full = publishers
+    quick.publish_state()
+    n = len(IDS)
+    full.publish(np.full(n, 512.0), np.zeros(n))
+    for a, b in zip(quick.servos, full.servos, strict=True):
+        assert a.memory[43] == b.memory[43]
+        assert a.error_state() == b.error_state()

@@ -60,6 +60,9 @@ class StatusPublisher:
         self._hot_now = np.zeros(n, dtype=bool)
         self._temperature = np.zeros(n)
         self._temperature_bytes = np.zeros(n, dtype=np.uint8)
+        self._temperature_column = self.registers.table[:, TEMPERATURE_ADDRESS]
+        self._byte_range = np.zeros(n), np.full(n, 255.0)
+        """0 and 255 per servo: clipping against arrays beats clipping against scalars."""
         self.judged = -1
         """The bank's thermal epoch when temperature and alarms were last brought up to date
         (while it is the bank's, :meth:`publish_state` has nothing to do)."""
@@ -82,14 +85,15 @@ class StatusPublisher:
         self.judged = self.bank.thermal_epoch
         t = self._temperature
         np.rint(self.bank.temperature, out=t)
-        np.maximum(t, 0.0, out=t)
-        np.minimum(t, 255.0, out=t)
+        low, high = self._byte_range
+        np.maximum(t, low, out=t)
+        np.minimum(t, high, out=t)
         temps = self._temperature_bytes
-        temps[:] = t
-        column = self.registers.table[:, TEMPERATURE_ADDRESS]
+        temps[...] = t  # ([...] rather than [:]: the same copy, at a third of the cost)
+        column = self._temperature_column
         if column.tobytes() != temps.tobytes():
             self._note_state(column, temps)
-            column[:] = temps
+            column[...] = temps
         self._check_hot()
 
     def _note_state(self, old: NDArray[np.uint8], new: NDArray[np.uint8]) -> None:
