@@ -184,7 +184,15 @@ class ServoChain:
                     index = self._current_index()
                 for advance in index.advancers:
                     advance(now)
-                self._sync_write(index, bytes(data[5:-1]), now)
+                params = bytes(data[5:-1])
+                take = index.take_goals
+                if take is not None and data[6:7] == b"\x02" and data[5] == GOAL_ADDRESS and (
+                    len(params) % 3 == 2 and take(index.file, params, index.row_of_id)
+                ):  # Goal Positions, 2-byte slices, in one pass: _sync_write's first case
+                    if StaleAlarms.epoch != index.alarms_judged:
+                        self._judge_alarms(index)
+                    return []
+                self._sync_write(index, params, now)
                 return []
             frames = [Frame(data[2], data[4], bytes(data[5:-1]), True)]
         else:
