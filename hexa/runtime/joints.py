@@ -62,7 +62,10 @@ class JointTable:
     def __init__(self, robot: RobotDescription) -> None:
         self._rows: dict[int, JointRow] = {}
         self._legs: dict[str, tuple[int, int, int]] = {}
-        self._leg_rows: dict[str, tuple[JointRow, JointRow, JointRow]] = {}
+        self._leg_rows: dict[
+            str, tuple[tuple[int, int, int], tuple[JointRow, JointRow, JointRow]]
+        ] = {}
+        """Each leg's (coxa, femur, tibia) ids and rows."""
         self._held: dict[str, set[int]] = {}
         """The joints each owner holds (what the rows' ``owner`` say, kept by claim/release):
         one subset test checks a command."""
@@ -72,7 +75,7 @@ class JointTable:
             for joint, sid in zip(JOINT_NAMES, ids, strict=True):
                 self._rows[sid] = JointRow(sid, leg.name, joint)
             a, b, c = ids
-            self._leg_rows[leg.name] = (self._rows[a], self._rows[b], self._rows[c])
+            self._leg_rows[leg.name] = (ids, (self._rows[a], self._rows[b], self._rows[c]))
         self._row_list = list(self._rows.values())
 
     # -- lookup -------------------------------------------------------------------------------
@@ -172,23 +175,24 @@ class JointTable:
 
     def command_leg(self, owner: str, leg: str, ticks: tuple[int, int, int]) -> None:
         """Command ``leg``'s (coxa, femur, tibia) set points."""
-        ids = self._legs[leg]
+        ids, (a, b, c) = self._leg_rows[leg]
         held = self._held.get(owner)
         if held is None or len(ticks) != 3 or not held.issuperset(ids):
             self.command(owner, dict(zip(ids, ticks, strict=True)))
             return
-        a, b, c = self._leg_rows[leg]
-        a.set_point, b.set_point, c.set_point = int(ticks[0]), int(ticks[1]), int(ticks[2])
+        t0, t1, t2 = ticks
+        a.set_point, b.set_point, c.set_point = int(t0), int(t1), int(t2)
 
     # -- the control loop's side --------------------------------------------------------------
 
     def changed(self) -> dict[int, int]:
         """Set points commanded since they were last written: what the next SYNC WRITE sends."""
-        return {
-            row.servo_id: sp
-            for row in self._row_list
-            if (sp := row.set_point) is not None and sp != row.written
-        }
+        changed: dict[int, int] = {}  # a loop, not a comprehension: no function call
+        for row in self._row_list:
+            sp = row.set_point
+            if sp is not None and sp != row.written:
+                changed[row.servo_id] = sp
+        return changed
 
     def mark_written(self, set_points: Mapping[int, int]) -> None:
         rows = self._rows

@@ -156,10 +156,10 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         if self._ready or self._stopping or len(self._vselector._fds) > 1:
             return False
         scheduled = self._scheduled
-        while scheduled and scheduled[0].cancelled():  # as _run_once drops them
+        while scheduled and scheduled[0]._cancelled:  # as _run_once drops them
             self._timer_cancelled_count -= 1
             heapq.heappop(scheduled)._scheduled = False  # type: ignore[attr-defined]
-        if scheduled and scheduled[0].when() < t + self._clock_resolution:
+        if scheduled and scheduled[0]._when < t + self._clock_resolution:  # type: ignore[attr-defined]
             return False
         if t > self._now:  # advance_to(t)
             if self._advance is not None:
