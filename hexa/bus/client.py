@@ -306,38 +306,20 @@ _SYNC_SPECS: dict[tuple[int, int], tuple[struct.Struct, bytes, int]] = {}
 """By (register address, servo count): the packer of the two-byte values (each after a
 one-byte gap for its servo id), the packet's first bytes (header, ID LEN INST ADDR SIZE), and
 the sum of the checksummed ones among them."""
-_SYNC_IDS: dict[tuple[int, ...], bytes] = {}
-"""The bytes of id sequences already checked (every id an int in 0..MAX_ID): a control loop
-writes the same few sequences over and over."""
-
-
-def _checked_ids(ids: tuple[int, ...]) -> bytes | None:
-    """``bytes(ids)`` if every id is an int in 0..MAX_ID (then cached), else ``None``."""
-    if not all(type(i) is int and 0 <= i <= MAX_ID for i in ids):
-        return None
-    if len(_SYNC_IDS) >= _READ_CACHE_SIZE:
-        _SYNC_IDS.clear()
-    packed = _SYNC_IDS[ids] = bytes(ids)
-    return packed
-
-
 def sync_write_packet(reg: Register, values: Mapping[int, int]) -> bytes:
     """The SYNC WRITE packet of ``values[id]`` to the writable ``reg`` (``ValueError`` for a
     value or id out of range, or too many servos).
 
     A two-byte register whose range is ``0..k·256 + 255`` (GOAL_POSITION, every control tick)
-    takes a short cut: the id sequence is checked once and its bytes kept, the values are
-    packed in one call (a negative or oversized number, or anything but an int, does not
-    pack) and checked on their high bytes (at most ``k``). Anything else, errors included,
-    goes through :func:`sync_write_packet_general` — the same bytes.
+    takes a short cut: the ids become bytes in one call and the values are packed in
+    another (a negative or oversized number, or anything but an int, does not go), then the
+    ids are checked against ``MAX_ID`` and the values on their high bytes (at most ``k``).
+    Anything else, errors included, goes through :func:`sync_write_packet_general` — the
+    same bytes.
     """
     n = len(values)
     if (reg.size == 2 and reg.minimum == 0 and reg.maximum & 0xFF == 0xFF
             and 0 < n <= (MAX_PARAMS - 2) // 3):
-        key = tuple(values)
-        ids = _SYNC_IDS.get(key)
-        if ids is None:
-            ids = _checked_ids(key)
         spec = _SYNC_SPECS.get((reg.address, n))
         if spec is None:
             head = bytes((BROADCAST_ID, 3 * n + 4, Instruction.SYNC_WRITE, reg.address, 2))
@@ -345,15 +327,15 @@ def sync_write_packet(reg: Register, values: Mapping[int, int]) -> bytes:
                 struct.Struct("<" + "xH" * n), HEADER + head, sum(head)
             )
         packer, start, start_sum = spec
-        if ids is not None:
-            try:
-                body = bytearray(packer.pack(*values.values()))
-            except struct.error:
-                pass
-            else:
-                if max(body[2::3]) <= reg.maximum >> 8:
-                    body[0::3] = ids
-                    return start + body + bytes((~(start_sum + sum(body)) & 0xFF,))
+        try:
+            ids = bytes(values)  # an id outside 0..255 or not an int does not go
+            body = bytearray(packer.pack(*values.values()))
+        except (ValueError, TypeError, struct.error):
+            pass
+        else:
+            if max(ids) <= MAX_ID and max(body[2::3]) <= reg.maximum >> 8:
+                body[0::3] = ids
+                return start + body + bytes((~(start_sum + sum(body)) & 0xFF,))
     return sync_write_packet_general(reg, values)
 
 
