@@ -104,6 +104,18 @@ def test_many_cancelled_timers_are_dropped_as_asyncio_does() -> None:
     assert _trace(program, debug=False) == _trace(program, debug=True)
 
 
+def test_the_loops_own_create_future_and_get_debug_behave_as_asyncios() -> None:
+    loop = VirtualTimeLoop()
+    try:
+        future = loop.create_future()
+        assert isinstance(future, asyncio.Future) and future.get_loop() is loop
+        assert loop.get_debug() is False
+        loop.set_debug(True)
+        assert loop.get_debug() is True
+    finally:
+        loop.close()
+
+
 def _failing_callback_report(debug: bool) -> list[tuple[str, str, bool]]:
     seen: list[tuple[str, str, bool]] = []
     loop = VirtualTimeLoop()

@@ -23,6 +23,7 @@ import asyncio
 import contextvars
 import functools
 import heapq
+import operator
 import selectors
 from asyncio import base_events, format_helpers
 from collections import deque
@@ -89,6 +90,7 @@ class _Handle(asyncio.Handle):
 
 
 _new_handle = object.__new__
+_debug_of = operator.attrgetter("_debug")
 
 
 def _report(handle: _Handle, exc: BaseException) -> None:
@@ -131,8 +133,10 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         self._advance = advance
         # Timers due within this of now fire together; keep it far below any wire time.
         self._clock_resolution = 1e-9
-        # BaseEventLoop.create_future, without its Python frame (a waiter every tick)
+        # BaseEventLoop.create_future and get_debug (which every new Future asks) without
+        # their Python frames: a control loop makes a waiter future a tick per coroutine
         self.create_future = functools.partial(asyncio.Future, loop=self)  # type: ignore[method-assign]
+        self.get_debug = functools.partial(_debug_of, self)  # type: ignore[method-assign]
 
     def time(self) -> float:
         return self._now
