@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hexa.bus import Bus
-from hexa.bus.client import sync_write_packet, sync_write_packet_general
+from hexa.bus.client import sync_write_packet
 from hexa.bus.stats import BusStats
 from hexa.bus.transaction import Transaction
 from hexa.config import HexaConfig
@@ -24,9 +24,13 @@ from hexa.emulator import ServoChain
 from hexa.errors import KinematicsError
 from hexa.gaits.motion import lerp, move_feet, smooth
 from hexa.kinematics import BodyKinematics, BodyPose, Vec3
-from hexa.protocol.control_table import AX12A
+from hexa.protocol.control_table import AX12A, Register
+from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import (
+    BROADCAST_ID,
     HEADER,
+    MAX_ID,
+    MAX_PARAMS,
     PacketParser,
     checksum,
     encode_instruction,
@@ -346,14 +350,29 @@ goal_values = st.dictionaries(
 )
 
 
+def _sync_write_by_parts(reg: Register, values: dict[int, int]) -> bytes:
+    """The SYNC WRITE packet the general way: each value through Register.check and
+    to_bytes, each id through the id check, the parameters through encode_instruction."""
+    params = bytearray((reg.address, reg.size))
+    for servo_id, value in values.items():
+        reg.check(value)
+        if not 0 <= servo_id <= MAX_ID:
+            raise ValueError(f"servo id {servo_id} outside 0..{MAX_ID}")
+        params.append(servo_id)
+        params += value.to_bytes(reg.size, "little")
+    if len(params) > MAX_PARAMS:
+        raise ValueError(f"SYNC WRITE of {len(values)} servos exceeds {MAX_PARAMS} parameters")
+    return encode_instruction(BROADCAST_ID, Instruction.SYNC_WRITE, params)
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.sampled_from(["GOAL_POSITION", "MOVING_SPEED", "LED", "TORQUE_ENABLE"]), goal_values)
-def test_sync_write_packet_is_the_general_encoders_packet(
+def test_sync_write_packet_is_the_packet_built_by_parts(
     name: str, values: dict[int, int]
 ) -> None:
     reg = AX12A[name]
     try:
-        expected = sync_write_packet_general(reg, values)
+        expected = _sync_write_by_parts(reg, values)
     except ValueError as e:
         with pytest.raises(ValueError) as got:
             sync_write_packet(reg, values)

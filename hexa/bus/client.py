@@ -9,7 +9,6 @@ returned status packet, in :meth:`Bus.last_error` and ``stats.servo_errors``, an
 from __future__ import annotations
 
 import abc
-import struct
 from collections.abc import Mapping
 
 from hexa.bus.retry import RetryPolicy
@@ -19,7 +18,6 @@ from hexa.protocol.control_table import Access, ControlTable, Register
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import (
     BROADCAST_ID,
-    HEADER,
     MAX_ID,
     MAX_PARAMS,
     StatusPacket,
@@ -302,58 +300,31 @@ class BusOperations(abc.ABC):
                 self._note_write(servo_id, reg, value)
 
 
-_SYNC_SPECS: dict[tuple[int, int], tuple[struct.Struct, bytes, int]] = {}
-"""By (register address, servo count): the packer of the two-byte values (each after a
-one-byte gap for its servo id), the packet's first bytes (header, ID LEN INST ADDR SIZE), and
-the sum of the checksummed ones among them."""
 def sync_write_packet(reg: Register, values: Mapping[int, int]) -> bytes:
-    """The SYNC WRITE packet of ``values[id]`` to the writable ``reg`` (``ValueError`` for a
-    value or id out of range, or too many servos).
-
-    A two-byte register whose range is ``0..k·256 + 255`` (GOAL_POSITION, every control tick)
-    takes a short cut: the ids become bytes in one call and the values are packed in
-    another (a negative or oversized number, or anything but an int, does not go), then the
-    ids are checked against ``MAX_ID`` and the values on their high bytes (at most ``k``).
-    Anything else, errors included, goes through :func:`sync_write_packet_general` — the
-    same bytes.
-    """
-    n = len(values)
-    if (reg.size == 2 and reg.minimum == 0 and reg.maximum & 0xFF == 0xFF
-            and 0 < n <= (MAX_PARAMS - 2) // 3):
-        spec = _SYNC_SPECS.get((reg.address, n))
-        if spec is None:
-            head = bytes((BROADCAST_ID, 3 * n + 4, Instruction.SYNC_WRITE, reg.address, 2))
-            spec = _SYNC_SPECS[reg.address, n] = (
-                struct.Struct("<" + "xH" * n), HEADER + head, sum(head)
-            )
-        packer, start, start_sum = spec
-        try:
-            ids = bytes(values)  # an id outside 0..255 or not an int does not go
-            body = bytearray(packer.pack(*values.values()))
-        except (ValueError, TypeError, struct.error):
-            pass
-        else:
-            if max(ids) <= MAX_ID and max(body[2::3]) <= reg.maximum >> 8:
-                body[0::3] = ids
-                return start + body + bytes((~(start_sum + sum(body)) & 0xFF,))
-    return sync_write_packet_general(reg, values)
-
-
-def sync_write_packet_general(reg: Register, values: Mapping[int, int]) -> bytes:
-    """:func:`sync_write_packet` for any register size: each value checked and encoded in
-    turn."""
+    """The SYNC WRITE packet of ``values[id]`` to the writable ``reg``: each value and id
+    checked (``ValueError`` naming the register or the id, as :meth:`Register.check` and the
+    id check word it) and encoded in turn, straight into the packet's buffer, then its length
+    and checksum (``ValueError`` for too many servos)."""
     low, high, size = reg.minimum, reg.maximum, reg.size
-    params = bytearray((reg.address, size))
-    for servo_id, value in values.items():  # checked and encoded in one pass
+    packet = bytearray(_SYNC_HEAD)  # FF FF FE LEN INST, LEN filled in below
+    packet.append(reg.address)
+    packet.append(size)
+    for servo_id, value in values.items():
         if not low <= value <= high:
             reg.check(value)
         if not 0 <= servo_id <= MAX_ID:
             _check_id(servo_id, broadcast=False)
-        params.append(servo_id)
-        params += value.to_bytes(size, "little")
-    if len(params) > MAX_PARAMS:
+        packet.append(servo_id)
+        packet += value.to_bytes(size, "little")
+    n_params = len(packet) - len(_SYNC_HEAD)
+    if n_params > MAX_PARAMS:
         raise ValueError(f"SYNC WRITE of {len(values)} servos exceeds {MAX_PARAMS} parameters")
-    return encode_instruction(BROADCAST_ID, Instruction.SYNC_WRITE, params)
+    packet[3] = n_params + 2
+    packet.append(~sum(packet, -0x1FE) & 0xFF)  # checksum of all but the FF FF header
+    return bytes(packet)
+
+
+_SYNC_HEAD = bytes((0xFF, 0xFF, BROADCAST_ID, 0, Instruction.SYNC_WRITE))
 
 
 __all__ = ["BusOperations", "raise_for_error", "sync_write_packet"]
