@@ -469,3 +469,18 @@ def test_a_frame_is_header_body_and_the_checksum_of_the_body(
     assert encode_status(servo_id, code, bytearray(params)) == expected
     assert encode_instruction(servo_id, code, list(params)) == expected  # type: ignore[arg-type]
     assert PacketParser().feed(expected)[0].params == params
+
+
+def test_the_owners_version_moves_with_every_change_of_owner() -> None:
+    joints = JointTable(ROBOT)
+    seen = [joints.owners_version]
+    joints.claim("swing:lf", joints.leg_ids("lf"))
+    seen.append(joints.owners_version)
+    with pytest.raises(JointOwnershipError):
+        joints.claim("leveler", joints.ids)  # refused: nothing changed
+    seen.append(joints.owners_version)
+    joints.release("leveler")  # holds nothing: nothing changed
+    seen.append(joints.owners_version)
+    joints.release("swing:lf")
+    seen.append(joints.owners_version)
+    assert seen[1] > seen[0] and seen[2] == seen[3] == seen[1] and seen[4] > seen[3]

@@ -150,6 +150,7 @@ class ControlLoop:
         loop = asyncio.get_running_loop()
         self._jump = getattr(loop, "jump_to", None)
         self._create_future = loop.create_future
+        self._time = loop.time
         self._task = loop.create_task(self._run(), name="hexa-control-loop")
 
     async def stop(self) -> None:
@@ -369,7 +370,7 @@ class ControlLoop:
             return None
         self._missed.pop(sid, None)
         self.reads += 1
-        self.joints.record(sid, value, clock.now())
+        self.joints.record(sid, value, self._time())  # clock.now(), on the loop it runs on
         return value
 
     def _fault(self, sid: int, exc: Exception, persistent: bool) -> None:

@@ -77,6 +77,9 @@ class JointTable:
             a, b, c = ids
             self._leg_rows[leg.name] = (ids, (self._rows[a], self._rows[b], self._rows[c]))
         self._row_list = list(self._rows.values())
+        self.owners_version = 0
+        """Counts the changes of any joint's owner (claim, release): what depends on who holds
+        which joint can be kept until it moves on."""
 
     # -- lookup -------------------------------------------------------------------------------
 
@@ -128,6 +131,7 @@ class JointTable:
         for sid in ids:
             self._rows[sid].owner = owner
         self._held.setdefault(owner, set()).update(ids)
+        self.owners_version += 1
 
     def release(self, owner: str, ids: Iterable[int] | None = None) -> None:
         """Give up ``ids`` (all of ``owner``'s joints by default); others' joints are untouched."""
@@ -137,6 +141,7 @@ class JointTable:
                 self._rows[sid].owner = None
                 if held is not None:
                     held.discard(sid)
+                self.owners_version += 1
 
     @contextmanager
     def owned(self, owner: str, ids: Iterable[int]) -> Iterator[None]:

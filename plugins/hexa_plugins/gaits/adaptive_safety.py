@@ -78,13 +78,21 @@ class OverloadWatch:
         self.overloads = 0
         self._next = 0
         self._rows = [ctx.joints.row(sid) for sid in ctx.joints.ids]
-        """The joint table's rows in its order (their owners read at every tick)."""
+        """The joint table's rows in its order."""
+        self._stance: list[int] = []
+        self._owners_version = -1
+        """The table's ``owners_version`` the stance ids were taken at."""
 
     def _stance_ids(self) -> list[int]:
-        return [
-            row.servo_id for row in self._rows
-            if not (row.owner or "").startswith("swing:")
-        ]
+        """The joints no swing holds, in table order (taken again when an owner changed)."""
+        version = self.ctx.joints.owners_version
+        if version != self._owners_version:
+            self._stance = [
+                row.servo_id for row in self._rows
+                if not (row.owner or "").startswith("swing:")
+            ]
+            self._owners_version = version
+        return self._stance
 
     def _pick(self) -> list[int]:
         ids = self._stance_ids()
