@@ -22,7 +22,7 @@ from hexa.config import HexaConfig
 from hexa.config.robot import RobotDescription
 from hexa.emulator import ServoChain
 from hexa.errors import KinematicsError
-from hexa.gaits.motion import lerp, move_feet, smooth
+from hexa.gaits.motion import lerp, lerp_pose, move_body, move_feet, smooth
 from hexa.kinematics import BodyKinematics, BodyPose, Vec3
 from hexa.protocol.control_table import AX12A, Register
 from hexa.protocol.instructions import Instruction
@@ -484,3 +484,36 @@ def test_the_owners_version_moves_with_every_change_of_owner() -> None:
     joints.release("swing:lf")
     seen.append(joints.owners_version)
     assert seen[1] > seen[0] and seen[2] == seen[3] == seen[1] and seen[4] > seen[3]
+
+
+def test_a_body_move_passes_through_the_poses_of_lerp_pose() -> None:
+    """move_body takes lerp_pose's differences once: the trunk poses it commands, tick by
+    tick, are still ``lerp_pose(start, target, smooth(k / n))``, and so are the set points."""
+    robot = Robot.from_config(HexaConfig(), port="loopback")
+
+    async def main() -> tuple[list[BodyPose], list[dict[int, int | None]], BodyPose, BodyPose,
+                              dict[str, Vec3]]:
+        async with robot:
+            await robot.stand_up()
+            ctx = robot.context
+            start, feet = ctx.odometry.body, dict(ctx.odometry.feet)
+            target = BodyPose(start.x + 0.01, start.y - 0.005, start.z + 0.004,
+                              0.02, -0.03, start.yaw + 6.2)  # the yaw goes the short way
+            poses: list[BodyPose] = []
+            points: list[dict[int, int | None]] = []
+
+            def seen(tick: Tick) -> None:
+                poses.append(ctx.odometry.body)
+                points.append({i: ctx.joints.set_point(i) for i in ctx.joints.ids})
+
+            remove = ctx.loop.add_listener(seen)
+            with ctx.joints.owned("leveler", ctx.joints.ids):
+                await move_body(ctx, "leveler", target, 0.1)
+            remove()
+            return poses, points, start, target, feet
+
+    poses, points, start, target, feet = run_virtual(main())
+    n = round(0.1 / robot.context.t_con)
+    expected = [lerp_pose(start, target, smooth(k / n)) for k in range(1, n + 1)]
+    assert poses == expected
+    assert points == [dict(BODY.set_points(feet, pose)) for pose in expected]
