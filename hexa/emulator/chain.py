@@ -8,8 +8,7 @@ emulator sleeps it), so the chain itself never reads a clock: every call passes 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 from hexa.emulator.framing import Frame, InstructionParser
 from hexa.emulator.registers import RegisterFile
@@ -26,11 +25,12 @@ BITS_PER_BYTE = 10
 BAUD_TOLERANCE = 0.03
 """A servo understands the line when its baud rate is within 3 % of the line's."""
 _SYNC_WRITE = int(Instruction.SYNC_WRITE)
+_READ = int(Instruction.READ)
 
 
-@dataclass(frozen=True, slots=True)
-class Reply:
-    """A status packet one servo puts on the line ``delay_s`` after the request ended."""
+class Reply(NamedTuple):
+    """A status packet one servo puts on the line ``delay_s`` after the request ended.
+    (A named tuple: immutable as the frozen dataclass it was, built in a third of the time.)"""
 
     delay_s: float
     data: bytes
@@ -57,7 +57,7 @@ class _Index:
 
     __slots__ = ("advancers", "alarms_judged", "by_id", "epoch", "file", "file_shaft",
                  "listening", "refreshers", "row_of_id", "servo_refreshers", "shafts",
-                 "take_goals")
+                 "solo_refresh", "solo_shaft", "take_goals")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
@@ -81,6 +81,12 @@ class _Index:
         it (empty when none has)."""
         if not any(self.servo_refreshers):
             self.servo_refreshers = []
+        self.solo_shaft: ShaftModel | None = None
+        self.solo_refresh: Any = None
+        """The one shaft on the chain and its ``refresh_servo``, when it has one: before a
+        frame only one of its servos answers, :meth:`ServoChain._refresh_for` calls just that."""
+        if len(self.shafts) == 1 and self.servo_refreshers:
+            self.solo_shaft, self.solo_refresh = self.shafts[0], self.servo_refreshers[0]
         self.file: RegisterFile | None = None
         """The register file holding every listener's memory, when there is one and the
         listeners' ids are distinct: SYNC WRITEs of set points then take the vectorised path."""
@@ -178,6 +184,19 @@ class ServoChain:
         end of ``data``."""
         parser = self.parser
         if parser.whole(data, now):  # one write, one instruction: the usual case
+            if data[4] == _READ and data[3] == 4 and self.faults is None:
+                index = self._index
+                if index is None or index.epoch != Identity.epoch:
+                    index = self._current_index()
+                named = index.by_id.get(data[2])
+                if named is not None and len(named) == 1 and index.solo_refresh is not None:
+                    servo = named[0]  # a READ one servo answers, as handle() would answer it
+                    if servo.shaft is index.solo_shaft:
+                        index.solo_refresh(servo, now)
+                        status = servo.read_status(data[5], data[6])
+                        if status is None:
+                            return []
+                        return [Reply(servo.return_delay_s, status, servo.id)]
             if data[2] == BROADCAST_ID and data[4] == _SYNC_WRITE:
                 index = self._index
                 if index is None or index.epoch != Identity.epoch:

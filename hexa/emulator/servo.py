@@ -1,19 +1,19 @@
 """One emulated AX-12A: its control-table memory and its answers to instruction packets.
 
 The servo is memory and protocol only; what moves the shaft is its :attr:`EmulatedServo.shaft`
-(see ``shaft.py``). Behaviour follows the Protocol 1.0 / AX-12A manual; where the manual is
-silent the choice is stated in docs/emulator.md.
+(see ``shaft.py``). This module keeps the memory, the registers cached as attributes and the
+alarms; what each instruction does is ``instructions.py`` (:class:`Instructions`, a mixin).
+Behaviour follows the Protocol 1.0 / AX-12A manual; where the manual is silent the choice is
+stated in docs/emulator.md.
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from hexa.emulator.framing import Frame
+from hexa.emulator.instructions import Instructions
 from hexa.protocol.control_table import AX12A, ControlTable, Register, baud_from_register
 from hexa.protocol.errors import ErrorFlag
-from hexa.protocol.instructions import Instruction
-from hexa.protocol.packet import BROADCAST_ID, encode_status
 
 if TYPE_CHECKING:
     from hexa.emulator.registers import RegisterFile
@@ -22,14 +22,13 @@ if TYPE_CHECKING:
 RETURN_DELAY_UNIT_S = 2e-6
 _ID, _BAUD, _DELAY, _LEVEL = 3, 4, 5, 16
 _TEMP_LIMIT, _MIN_VOLTS, _MAX_VOLTS, _SHUTDOWN = 11, 12, 13, 18
-_GOAL, _VOLTS, _TEMP, _LOCK = 30, 42, 43, 47
+_VOLTS, _TEMP = 42, 43
 _CACHED = frozenset((_ID, _BAUD, _DELAY, _LEVEL))
 """Addresses whose values the servo keeps as attributes (read on every frame)."""
 _ALARM_INPUTS = (range(_TEMP_LIMIT, _SHUTDOWN + 1), range(_VOLTS, _TEMP + 1))
 """Limits, Alarm Shutdown and Present Voltage/Temperature: what the error state is judged on."""
 HARDWARE_ERRORS = ErrorFlag.INPUT_VOLTAGE | ErrorFlag.OVERHEATING | ErrorFlag.OVERLOAD
 """Error bits that describe the servo's state (as opposed to the last instruction)."""
-_WHEEL_SPEED_MAX = 2047
 _layout: dict[int, dict[str, tuple[int, int]]] = {}
 
 
@@ -56,7 +55,7 @@ class StaleAlarms:
     epoch = 0
 
 
-class EmulatedServo:
+class EmulatedServo(Instructions):
     """An AX-12A on the bus: ``handle()`` one instruction frame, get its status reply bytes.
 
     ``position`` is where the shaft is at power-up (Goal Position starts there too, as on
@@ -211,112 +210,6 @@ class EmulatedServo:
         if raised:
             self.set("TORQUE_LIMIT", 0)
 
-    # -- protocol ---------------------------------------------------------------------------
-
-    def handle(self, packet: Frame, now: float) -> bytes | None:
-        """Apply one instruction frame; return this servo's status packet, or ``None``.
-
-        Frames for other ids are ignored. Broadcast frames are applied but never answered.
-        Replies follow the Status Return Level in force when the frame arrived: PING always,
-        READ from level 1, everything else at level 2.
-        """
-        broadcast = packet.servo_id == BROADCAST_ID
-        if not broadcast and packet.servo_id != self._id:
-            return None
-        reply_id, level = self._id, self._level
-        if packet.valid:
-            error, data = self._execute(packet, broadcast, now)
-        else:
-            error, data = ErrorFlag.CHECKSUM, b""
-        self._check_shutdown()
-        if broadcast or not _answers(packet.instruction, level):
-            return None
-        return encode_status(reply_id, error | self.error_state(), data)
-
-    def _execute(self, packet: Frame, broadcast: bool, now: float) -> tuple[int, bytes]:
-        code, params = packet.instruction, packet.params
-        if code == Instruction.PING:
-            return 0, b""
-        if code == Instruction.READ:
-            return self._read(params)
-        if code == Instruction.WRITE:
-            return self._write(params, now), b""
-        if code == Instruction.REG_WRITE:
-            return self._reg_write(params), b""
-        if code == Instruction.ACTION:
-            return self._action(now), b""
-        if code == Instruction.FACTORY_RESET:
-            return self._factory_reset(now), b""
-        if code == Instruction.SYNC_WRITE and broadcast:
-            self._sync_write(params, now)
-            return 0, b""
-        return ErrorFlag.INSTRUCTION, b""
-
-    def _read(self, params: bytes) -> tuple[int, bytes]:
-        if len(params) != 2:
-            return ErrorFlag.INSTRUCTION, b""
-        address, count = params
-        if count == 0 or address + count > self.table.size:
-            return ErrorFlag.RANGE, b""
-        return 0, bytes(self.memory[address : address + count])
-
-    def _write(self, params: bytes, now: float) -> int:
-        if len(params) < 2:
-            return ErrorFlag.INSTRUCTION
-        address, data = params[0], params[1:]
-        error = self._check_write(address, data)
-        if not error:
-            self._apply(address, data, now)
-        return error
-
-    def _reg_write(self, params: bytes) -> int:
-        if len(params) < 2:
-            return ErrorFlag.INSTRUCTION
-        address, data = params[0], bytes(params[1:])
-        error = self._check_write(address, data)
-        if not error:
-            self._pending = (address, data)
-            self.set("REGISTERED", 1)
-        return error
-
-    def _action(self, now: float) -> int:
-        if self._pending is None:
-            return ErrorFlag.INSTRUCTION
-        address, data = self._pending
-        self._pending = None
-        self.set("REGISTERED", 0)
-        self._apply(address, data, now)
-        return 0
-
-    def _sync_write(self, params: bytes, now: float) -> None:
-        if len(params) < 2:
-            return
-        address, length = params[0], params[1]
-        blocks = params[2:]
-        if length == 0 or len(blocks) % (length + 1):
-            return
-        for start in range(0, len(blocks), length + 1):
-            if blocks[start] == self._id:
-                data = blocks[start + 1 : start + 1 + length]
-                if not self._check_write(address, data):
-                    self._apply(address, data, now)
-                return
-
-    def store_sync_write(self, address: int, data: bytes) -> bool:
-        """What :meth:`handle` does with this servo's slice of a valid SYNC WRITE, less the
-        shaft: check the slice and store it (a slice that fails the checks is ignored
-        silently); True when stored. The chain parses the packet once, then tells the shafts
-        of every servo that took it at once and calls :meth:`check_alarms` on every listener."""
-        if address == _GOAL and len(data) in (2, 4):  # set points: the usual SYNC WRITE
-            if self._check_goal(data):
-                return False
-            self.memory[_GOAL : _GOAL + len(data)] = data
-            return True
-        if self._check_write(address, data):
-            return False
-        self._store(address, data)
-        return True
-
     def _factory_reset(self, now: float) -> int:
         if self.get("LOCK"):
             return ErrorFlag.RANGE
@@ -341,55 +234,6 @@ class EmulatedServo:
         self.set("TORQUE_LIMIT", self.get("MAX_TORQUE"))
         self._pending = None
 
-    def _check_write(self, address: int, data: bytes) -> int:
-        """Error bits a write of ``data`` at ``address`` would raise (0: acceptable)."""
-        end = address + len(data)
-        if not data or end > self.table.size:
-            return ErrorFlag.RANGE
-        if address == _GOAL and end in (_GOAL + 2, _GOAL + 4):
-            return self._check_goal(data)
-        image = bytearray(self.memory)
-        image[address:end] = data
-        touched: list[Register] = []
-        for a in range(address, end):
-            reg = self._owner[a]
-            if reg is None or not reg.writable:
-                return ErrorFlag.RANGE
-            if not touched or touched[-1] is not reg:
-                touched.append(reg)
-        wheel = _value(image, self.table.CW_ANGLE_LIMIT) == _value(
-            image, self.table.CCW_ANGLE_LIMIT) == 0
-        locked = self.get("LOCK") == 1
-        error = 0
-        for reg in touched:
-            value = _value(image, reg)
-            if locked and (reg.eeprom or (reg.name == "LOCK" and value == 0)):
-                return ErrorFlag.RANGE
-            maximum = _WHEEL_SPEED_MAX if wheel and reg.name == "MOVING_SPEED" else reg.maximum
-            if not reg.minimum <= value <= maximum:
-                return ErrorFlag.RANGE
-            if reg.name == "GOAL_POSITION" and not wheel and not (
-                _value(image, self.table.CW_ANGLE_LIMIT)
-                <= value
-                <= _value(image, self.table.CCW_ANGLE_LIMIT)
-            ):
-                error |= ErrorFlag.ANGLE_LIMIT
-        return error
-
-    def _check_goal(self, data: bytes) -> int:
-        """:meth:`_check_write` of Goal Position (and Moving Speed) alone: the common case."""
-        memory = self.memory
-        goal = data[0] | data[1] << 8
-        cw, ccw = memory[6] | memory[7] << 8, memory[8] | memory[9] << 8
-        wheel = cw == ccw == 0
-        if goal > 1023:
-            return ErrorFlag.RANGE
-        if len(data) == 4 and data[2] | data[3] << 8 > (_WHEEL_SPEED_MAX if wheel else 1023):
-            return ErrorFlag.RANGE
-        if not wheel and not cw <= goal <= ccw:
-            return ErrorFlag.ANGLE_LIMIT
-        return 0
-
     def _store(self, address: int, data: bytes) -> None:
         end = address + len(data)
         self.memory[address:end] = data
@@ -407,15 +251,3 @@ class EmulatedServo:
 
     def __repr__(self) -> str:
         return f"EmulatedServo(id={self.id}, model={self.get('MODEL_NUMBER')})"
-
-
-def _answers(instruction: int, level: int) -> bool:
-    if instruction == Instruction.PING:
-        return True
-    if instruction == Instruction.READ:
-        return level >= 1
-    return level >= 2
-
-
-def _value(image: bytearray, reg: Register) -> int:
-    return int.from_bytes(image[reg.address : reg.address + reg.size], "little")

@@ -359,22 +359,35 @@ class AX12Bank:
     def status_words(self, i: int, position: float, speed: float) -> tuple[int, int, int]:
         """Present Position, Speed and Load words of servo ``i`` alone — :meth:`status_block`'s
         first six bytes of its row, with the same operations on plain floats (so the same
-        words); for reading one servo without computing every row."""
+        words); for reading one servo without computing every row. (Written out: ``max(a, b)``
+        as ``b if a < b else a`` keeps its NaN; ``round`` of a float is the int rint gives.)"""
         load = speed / self.no_load
-        load *= float(self._driven[i])
-        load = float(self.duty[i]) - load
-        load = min(max(load, -1.0), 1.0) * FULL_SCALE
-        words = []
-        for value in (max(position, 0.0), speed * (1.0 / SPEED_UNIT_TICKS), load):
-            negative = value < 0.0
-            magnitude = min(float(round(abs(value))), FULL_SCALE)
-            words.append(int(magnitude + (DIRECTION_BIT if negative else 0.0)))
-        return words[0], words[1], words[2]
+        load *= self._driven.item(i)
+        load = self.duty.item(i) - load
+        load = -1.0 if load < -1.0 else load
+        load = (1.0 if load > 1.0 else load) * FULL_SCALE
+        position = 0.0 if position < 0.0 else position
+        speed *= 1.0 / SPEED_UNIT_TICKS
+        word = round(position)  # (never negative: -0.0 rounds to 0)
+        if speed < 0.0:
+            speed_word = round(-speed)
+            speed_word = (1023 if speed_word > 1023 else speed_word) + DIRECTION_BIT
+        else:
+            speed_word = round(speed)
+            speed_word = 1023 if speed_word > 1023 else speed_word
+        if load < 0.0:
+            load_word = round(-load)
+            load_word = (1023 if load_word > 1023 else load_word) + DIRECTION_BIT
+        else:
+            load_word = round(load)
+            load_word = 1023 if load_word > 1023 else load_word
+        return 1023 if word > 1023 else word, speed_word, load_word
 
     def moving_one(self, i: int, speed: float) -> bool:
         """:meth:`moving` of servo ``i`` alone."""
-        travelling = bool(self.setpoint[i] != self.goal[i]) and bool(self.enabled[i])
-        return travelling or abs(speed) > MOVING_THRESHOLD
+        if self.setpoint.item(i) != self.goal.item(i) and self.enabled.item(i):
+            return True
+        return abs(speed) > MOVING_THRESHOLD
 
     def moving(self, speed: F64) -> NDArray[np.bool_]:
         """The Moving register: the shaft turns, or the set point is still travelling.

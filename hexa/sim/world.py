@@ -187,10 +187,10 @@ class World:
     def servo_state(self, i: int) -> tuple[float, float]:
         """Servo ``i``'s shaft position [ticks] and speed [ticks/s]: element ``i`` of
         :meth:`positions` and :meth:`speeds`, computed alone (the same arithmetic)."""
-        rm = self.rm
-        q = float(self.data.qpos[self._qpos_start + i])
-        position = float(rm.tick_zero[i]) + float(rm.tick_sign[i]) * q / TICK_RAD
-        return position, float(self._qd[i]) * float(self._scale[i])
+        # (item(): the element as a Python float, without a numpy scalar; _q: the live view
+        # of the servos' qpos, _zero: rm.tick_zero)
+        position = self._zero.item(i) + self.rm.tick_sign.item(i) * self._q.item(i) / TICK_RAD
+        return position, self._qd.item(i) * self._scale.item(i)
 
     def speeds(self) -> F64:
         """Servo shaft speeds [ticks/s], + toward larger ticks."""
