@@ -265,9 +265,10 @@ def _counters(stats: BusStats) -> Counters:
 
 
 def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, Counters]:
-    """A SYNC WRITE (``path``: the fast path's own coroutine, the general ``_execute``, or a
-    caller of ``sync_write`` cancelled while its request crosses the line), then a READ: when
-    each ended, what was read, and the bus's counters."""
+    """A SYNC WRITE (``path``: ``transact`` on the idle bus — its reply-less fast path —,
+    ``_execute_unanswered``, the general ``_execute``, or a caller of ``sync_write`` cancelled
+    while its request crosses the line), then a READ: when each ended, what was read, and the
+    bus's counters."""
 
     async def main() -> tuple[float, float, int, Counters]:
         loop = asyncio.get_running_loop()
@@ -283,9 +284,11 @@ def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, Counters]
                 writer.cancel()
                 with pytest.raises(asyncio.CancelledError):
                     await writer
+            elif path == "fast":
+                assert await bus.transact(packet, None, 0) is None
             else:
                 txn = Transaction(None, packet, None, 0, None, None, False)
-                run = bus._execute_unanswered if path == "fast" else bus._execute
+                run = bus._execute_unanswered if path == "one coroutine" else bus._execute
                 await run(txn, loop)
             t1 = loop.time()
             value = await bus.read(2, "GOAL_POSITION")
@@ -296,8 +299,10 @@ def _sync_then_read(path: str, jump: bool) -> tuple[float, float, int, Counters]
 
 def test_the_reply_less_fast_path_times_and_counts_as_the_general_path() -> None:
     for jump in (True, False):
-        fast, general = _sync_then_read("fast", jump), _sync_then_read("general", jump)
-        assert fast == general and fast[2] == 501 and fast[3][0] == 2
+        general = _sync_then_read("general", jump)
+        assert general[2] == 501 and general[3][0] == 2
+        assert _sync_then_read("fast", jump) == general
+        assert _sync_then_read("one coroutine", jump) == general
     cancelled, fast = _sync_then_read("cancelled", False), _sync_then_read("fast", False)
     assert cancelled[1:] == fast[1:]  # the actor finished the write; the READ came as late
 

@@ -258,7 +258,9 @@ class Bus(BusOperations, TransactionRunner):
             guard._owner = asyncio.current_task(loop)
             try:
                 if reply_id is None:
-                    await self._execute_unanswered(txn, loop)
+                    rest = self._start_unanswered(txn, loop)
+                    if rest is not None:
+                        await rest
                     return None
                 return await self._execute(txn, loop)
             except asyncio.CancelledError:

@@ -6,6 +6,8 @@ from __future__ import annotations
 import abc
 import asyncio
 import logging
+from collections.abc import Coroutine
+from typing import Any
 
 from hexa.bus.retry import RetryPolicy
 from hexa.bus.stats import StatsRecorder
@@ -197,13 +199,55 @@ class TransactionRunner(abc.ABC):
             raise CorruptReply(reply_id, txn.attempts)
         raise BusTimeout(reply_id, timeout, txn.attempts)
 
+    def _start_unanswered(
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop
+    ) -> Coroutine[Any, Any, None] | None:
+        """:meth:`_execute` of a fresh transaction no reply comes to (a SYNC WRITE, a
+        broadcast), as far as it goes without waiting: count, write, then leave it queued or
+        let it clear the line. Returns ``None`` when it is done — on a virtual-time loop the
+        wire time usually passes by a clock jump — else the coroutine that waits the rest (or,
+        with a queued request to clear first, all of it: :meth:`_execute_unanswered`). A caller
+        cancelled after the write hands it to the actor as on the general path (``on_wire``
+        still set)."""
+        t0 = loop.time()
+        if self._queued_until > t0:
+            return self._execute_unanswered(txn, loop)
+        rec = self._rec
+        rec.transactions += 1
+        txn.t0 = t0
+        self._write_attempt(txn, loop)
+        if self._transport.queues_writes and not self.echo:
+            self._queued_until = txn.deadline  # nothing answers it: leave it queued
+        elif txn.echo_left:
+            return self._end_unanswered(txn, loop, None)
+        else:  # _wait_wire without an echo
+            until = txn.deadline
+            delay = until - loop.time()
+            if delay > 0:
+                jump = getattr(loop, "jump_to", None)
+                if jump is None or not jump(until):
+                    return self._end_unanswered(txn, loop, delay)
+        txn.on_wire = False
+        rec.latency.add(loop.time() - t0)
+        return None
+
+    async def _end_unanswered(
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop, delay: float | None
+    ) -> None:
+        """The rest of :meth:`_start_unanswered`: sleep ``delay`` (``None``: swallow the echo
+        and wait out the wire time), then the latency."""
+        if delay is None:
+            await self._wait_wire(txn, loop)
+        else:
+            await asyncio.sleep(delay)
+        txn.on_wire = False
+        self._rec.latency.add(loop.time() - txn.t0)
+
     async def _execute_unanswered(
         self, txn: Transaction, loop: asyncio.AbstractEventLoop
     ) -> None:
-        """:meth:`_execute` of a fresh transaction no reply comes to (a SYNC WRITE, a
-        broadcast): its steps for that case — count, clear the way, write, leave it queued or
-        let it clear the line, note the latency — in one coroutine. A caller cancelled after
-        the write hands it to the actor as on the general path (``on_wire`` still set)."""
+        """:meth:`_execute` of a fresh reply-less transaction in one coroutine: count, clear
+        the way, write, leave it queued or let it clear the line, note the latency."""
         rec = self._rec
         rec.transactions += 1
         txn.t0 = t0 = loop.time()
@@ -212,15 +256,8 @@ class TransactionRunner(abc.ABC):
         self._write_attempt(txn, loop)
         if self._transport.queues_writes and not self.echo:
             self._queued_until = txn.deadline  # nothing answers it: leave it queued
-        elif txn.echo_left:
+        else:
             await self._wait_wire(txn, loop)
-        else:  # _wait_wire without an echo
-            until = txn.deadline
-            delay = until - loop.time()
-            if delay > 0:
-                jump = getattr(loop, "jump_to", None)
-                if jump is None or not jump(until):
-                    await asyncio.sleep(delay)
         txn.on_wire = False
         rec.latency.add(loop.time() - txn.t0)
 
