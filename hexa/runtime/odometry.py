@@ -104,7 +104,9 @@ class Odometry:
 
     def set_foot_from_ticks(self, leg: str, ticks: tuple[float, float, float]) -> Vec3:
         """Place ``leg``'s foot by forward kinematics of its joint ticks; returns the position."""
-        q0, q1, q2 = self.kinematics.leg(leg).foot_from_ticks(ticks)
+        kinematics = self.kinematics
+        kin = kinematics.legs.get(leg) or kinematics.leg(leg)  # leg() names an unknown leg
+        q0, q1, q2 = kin.foot_from_ticks(ticks)
         body = self.body
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = body.rotation()
         p = (r00 * q0 + r01 * q1 + r02 * q2 + body.x,  # body.to_world((q0, q1, q2))
