@@ -223,3 +223,41 @@ def test_servo_state_is_the_element_of_positions_and_speeds() -> None:
     positions, speeds = world.positions(), world.speeds()
     for i in range(18):
         assert world.servo_state(i) == (positions[i], speeds[i])
+
+
+def test_refresh_servo_steps_the_world_as_advance_to_would() -> None:
+    """refresh_servo skips advance_to when it would not step (its own test, inline): at
+    instants on, just before and just after step boundaries the world ends on the same step
+    and the servo's row holds the same bytes as after advance_to itself."""
+    from hexa.sim.twin import Twin
+
+    fast, slow = _twins()
+    assert isinstance(fast, Twin) and isinstance(slow, Twin)
+    dt = fast.world.dt
+    instants = sorted({k * dt + e for k in range(1, 30) for e in (-1e-12, 0.0, 1e-12, 3e-10)})
+    for k, t in enumerate(instants):
+        sf, ss = fast.servos[k % 18], slow.servos[k % 18]
+        fast.shaft.refresh_servo(sf, t)
+        slow.world.advance_to(t)
+        slow.shaft.refresh_servo(ss, t)
+        assert fast.world.steps == slow.world.steps, t
+        assert bytes(sf.memory) == bytes(ss.memory), t
+
+
+def test_a_row_is_written_once_a_physics_step() -> None:
+    """Two READs of one servo within a physics step see the row the first one wrote (as
+    the real servo's registers between two samples); the next step writes it anew."""
+    from hexa.sim.twin import Twin
+
+    twin, _ = _twins()
+    assert isinstance(twin, Twin)
+    servo, dt = twin.servos[3], twin.world.dt
+    twin.shaft.refresh_servo(servo, 1.5 * dt)
+    before = bytes(servo.memory[36:47])
+    twin.world.bank.setpoint[3] += 40.0  # Moving would read 1 now
+    twin.world.bank.enabled[3] = True
+    twin.shaft.refresh_servo(servo, 1.6 * dt)  # same step
+    assert bytes(servo.memory[36:47]) == before
+    assert before[46 - 36] == 0
+    twin.shaft.refresh_servo(servo, 2.5 * dt)  # the next step
+    assert servo.memory[46] == 1

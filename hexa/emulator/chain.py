@@ -8,7 +8,8 @@ emulator sleeps it), so the chain itself never reads a clock: every call passes 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any, NamedTuple, Protocol
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 from hexa.emulator.framing import Frame, InstructionParser
 from hexa.emulator.registers import RegisterFile
@@ -28,9 +29,9 @@ _SYNC_WRITE = int(Instruction.SYNC_WRITE)
 _READ = int(Instruction.READ)
 
 
-class Reply(NamedTuple):
-    """A status packet one servo puts on the line ``delay_s`` after the request ended.
-    (A named tuple: immutable as the frozen dataclass it was, built in a third of the time.)"""
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """A status packet one servo puts on the line ``delay_s`` after the request ended."""
 
     delay_s: float
     data: bytes

@@ -16,6 +16,7 @@ offers a loopback transport plus the ``advance`` callback for
 
 from __future__ import annotations
 
+import math
 import struct
 from typing import TYPE_CHECKING
 
@@ -53,10 +54,10 @@ class TwinShaft(BankSyncWrites):
         self.servos = servos
         self._index = {id(s): i for i, s in enumerate(servos)}
         self._publisher = StatusPublisher(servos, world.bank)
-        self._published = self._judged = self._rows_at = -1
-        self._fresh: set[int] = set()
-        """Rows whose present registers :meth:`refresh_servo` wrote at physics step
-        ``_rows_at``."""
+        self._published = self._judged = -1
+        self._fresh_at = [-1] * len(servos)
+        """Per row, the physics step at which :meth:`refresh_servo` last wrote its present
+        registers."""
         for i, servo in enumerate(servos):
             servo.shaft = self
             world.bank.load(i, servo.memory)
@@ -81,18 +82,19 @@ class TwinShaft(BankSyncWrites):
         the error state's inputs up to date, and only ``servo``'s present registers (Present
         Position, Speed, Load, Moving) — the others wait until they are asked for."""
         world = self.world
-        world.advance_to(now)
+        if world.steps < math.ceil(now / world.dt - 1e-9):  # advance_to's test: it would step
+            world.advance_to(now)
         steps = world.steps
         if steps != self._judged:
             self._publisher.publish_state()
             self._judged = steps
-        if steps != self._rows_at:
-            self._fresh.clear()
-            self._rows_at = steps
         i = self._index.get(id(servo))
-        if i is None or i in self._fresh or steps == self._published:
+        if i is None or steps == self._published:
             return
-        self._fresh.add(i)
+        fresh_at = self._fresh_at
+        if fresh_at[i] == steps:
+            return
+        fresh_at[i] = steps
         position, speed = world.servo_state(i)
         bank = world.bank
         memory = servo.memory

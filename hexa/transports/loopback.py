@@ -93,8 +93,12 @@ class LoopbackTransport(Transport):
         if end > line_free:  # max(end, line_free)
             line_free = end
         for reply in chain.receive(request, end):
-            line_free = max(end + reply.delay_s, line_free) + len(reply.data) * byte_time
-            self._pending.append((line_free, reply.data))
+            reply_data = reply.data
+            first = end + reply.delay_s  # max(end + delay, line_free): the reply's first byte
+            if line_free > first:
+                first = line_free
+            line_free = first + len(reply_data) * byte_time
+            self._pending.append((line_free, reply_data))
         self._line_free_at = line_free
         waiter = self._waiter  # a reader waiting for the deadline re-arms for this reply
         if waiter is not None and not waiter.done():
