@@ -261,3 +261,28 @@ def test_a_row_is_written_once_a_physics_step() -> None:
     assert before[46 - 36] == 0
     twin.shaft.refresh_servo(servo, 2.5 * dt)  # the next step
     assert servo.memory[46] == 1
+
+
+def test_shared_ids_and_a_servo_off_the_shaft_take_the_general_path() -> None:
+    """Two servos answering to one id both reply (the general path: a collision on the
+    line), and a servo no shaft moves is not refreshed as the twin's: the same replies and
+    memories as a chain that takes the general path for every frame."""
+    from hexa.sim.twin import Twin
+
+    fast, slow = _twins()
+    assert isinstance(fast, Twin) and isinstance(slow, Twin)
+    slow.chain.faults = PassThrough()
+    for twin in (fast, slow):
+        for k, servo in enumerate(twin.servos):  # every leg moving
+            servo.set("GOAL_POSITION", servo.get("GOAL_POSITION") + (25 if k % 2 else -25))
+            twin.shaft.on_write(servo, 30, 2, 0.0)
+        twin.servos[1].set("ID", twin.servos[0].id)  # two servos with the first one's id
+        twin.servos[5].shaft = None
+    shared, loose = fast.servos[0].id, fast.servos[5].id
+    for k, servo_id in enumerate((shared, loose, shared, loose)):
+        now = 0.003 * (k + 1)
+        replies = fast.chain.receive(_read(servo_id, 36, 8), now)
+        assert replies == slow.chain.receive(_read(servo_id, 36, 8), now)
+        assert len(replies) == (2 if servo_id == shared else 1)
+        for a, b in zip(fast.servos, slow.servos, strict=True):
+            assert bytes(a.memory) == bytes(b.memory), a.id

@@ -58,7 +58,7 @@ class _Index:
 
     __slots__ = ("advancers", "alarms_judged", "by_id", "epoch", "file", "file_shaft",
                  "listening", "refreshers", "row_of_id", "servo_refreshers", "shafts",
-                 "solo_refresh", "solo_shaft", "take_goals")
+                 "solo", "solo_refresh", "take_goals")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
@@ -82,12 +82,15 @@ class _Index:
         it (empty when none has)."""
         if not any(self.servo_refreshers):
             self.servo_refreshers = []
-        self.solo_shaft: ShaftModel | None = None
+        self.solo: dict[int, EmulatedServo] = {}
         self.solo_refresh: Any = None
-        """The one shaft on the chain and its ``refresh_servo``, when it has one: before a
-        frame only one of its servos answers, :meth:`ServoChain._refresh_for` calls just that."""
+        """When the chain has one shaft and it has ``refresh_servo``: that, and by id each
+        listener alone with its id and moved by that shaft — before a frame only such a servo
+        answers, :meth:`ServoChain._refresh_for` would call just ``solo_refresh``."""
         if len(self.shafts) == 1 and self.servo_refreshers:
-            self.solo_shaft, self.solo_refresh = self.shafts[0], self.servo_refreshers[0]
+            self.solo_refresh = self.servo_refreshers[0]
+            self.solo = {i: s[0] for i, s in self.by_id.items()
+                         if len(s) == 1 and s[0].shaft is self.shafts[0]}
         self.file: RegisterFile | None = None
         """The register file holding every listener's memory, when there is one and the
         listeners' ids are distinct: SYNC WRITEs of set points then take the vectorised path."""
@@ -189,15 +192,13 @@ class ServoChain:
                 index = self._index
                 if index is None or index.epoch != Identity.epoch:
                     index = self._current_index()
-                named = index.by_id.get(data[2])
-                if named is not None and len(named) == 1 and index.solo_refresh is not None:
-                    servo = named[0]  # a READ one servo answers, as handle() would answer it
-                    if servo.shaft is index.solo_shaft:
-                        index.solo_refresh(servo, now)
-                        status = servo.read_status(data[5], data[6])
-                        if status is None:
-                            return []
-                        return [Reply(servo.return_delay_s, status, servo.id)]
+                servo = index.solo.get(data[2])
+                if servo is not None:  # a READ one servo answers, as handle() would answer it
+                    index.solo_refresh(servo, now)
+                    status = servo.read_status(data[5], data[6])
+                    if status is None:
+                        return []
+                    return [Reply(servo.return_delay_s, status, servo.id)]
             if data[2] == BROADCAST_ID and data[4] == _SYNC_WRITE:
                 index = self._index
                 if index is None or index.epoch != Identity.epoch:
