@@ -29,7 +29,6 @@ from hexa.servo.ax12 import AX12Bank
 from hexa.servo.shaft import (
     MOVING_ADDRESS,
     STATUS_START,
-    VOLTAGE_ADDRESS,
     BankSyncWrites,
     StatusPublisher,
 )
@@ -86,8 +85,10 @@ class TwinShaft(BankSyncWrites):
             world.advance_to(now)
         steps = world.steps
         if steps != self._judged:
-            self._publisher.publish_state()
             self._judged = steps
+            publisher = self._publisher
+            if publisher.judged != world.bank.thermal_epoch:  # (publish_state's own test)
+                publisher.publish_state()
         i = self._index.get(id(servo))
         if i is None or steps == self._published:
             return
@@ -98,7 +99,7 @@ class TwinShaft(BankSyncWrites):
         position, speed = world.servo_state(i)
         bank = world.bank
         memory = servo.memory
-        memory[STATUS_START:VOLTAGE_ADDRESS] = _WORDS.pack(*bank.status_words(i, position, speed))
+        _WORDS.pack_into(memory, STATUS_START, *bank.status_words(i, position, speed))
         memory[MOVING_ADDRESS] = bank.moving_one(i, speed)
 
     def advance(self, now: float) -> None:
