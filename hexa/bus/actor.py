@@ -16,6 +16,7 @@ from collections import deque
 from collections.abc import Mapping
 
 from hexa.bus.client import BusOperations
+from hexa.bus.fast_read import FastRead
 from hexa.bus.retry import RetryPolicy
 from hexa.bus.settings import ServoSettings
 from hexa.bus.stats import BusStats, StatsRecorder
@@ -31,7 +32,7 @@ log = logging.getLogger(__name__)
 _OWNED: weakref.WeakSet[Transport] = weakref.WeakSet()
 
 
-class Bus(BusOperations, TransactionRunner):
+class Bus(FastRead, BusOperations, TransactionRunner):
     """An asyncio Dynamixel Protocol 1.0 master over one :class:`Transport`.
 
     Use as ``async with Bus(transport) as bus:`` (or ``await bus.start()`` …

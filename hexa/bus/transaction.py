@@ -135,8 +135,10 @@ class TransactionRunner(abc.ABC):
         """The reply timeout of a request (the bus computes it from its settings)."""
 
     async def _execute(
-        self, txn: Transaction, loop: asyncio.AbstractEventLoop
+        self, txn: Transaction, loop: asyncio.AbstractEventLoop, first: bytes | None = None
     ) -> StatusPacket | None:
+        """Run ``txn`` to its end (or resume it); ``first``: what the caller already read of
+        the reply to the attempt on the wire, not the whole reply (``FastRead``)."""
         rec = self._rec
         reply_id = txn.reply_id
         if not txn.attempts:  # a fresh transaction (else: resuming one a caller left)
@@ -157,7 +159,10 @@ class TransactionRunner(abc.ABC):
                 ):
                     await self._clear_way(txn, loop)
                 self._write_attempt(txn, loop)
-            if reply_id is not None and not txn.echo_left:
+            if first is not None:
+                outcome, status = await self._receive(txn, loop, first)
+                first = None
+            elif reply_id is not None and not txn.echo_left:
                 # the usual reply: the whole status packet in the first read
                 data = await self._transport.read(txn.deadline)
                 status = self._whole_reply(txn, data)

@@ -328,11 +328,21 @@ class ControlLoop:
     async def _read_all(self, reads: set[int]) -> dict[int, int]:
         """This tick's READs, in ascending id order (a failed one left out)."""
         positions: dict[int, int] = {}
-        read = self._read
+        reg = self._position
+        if reg is None:
+            reg = self._position = self.bus.register(self._position_register)
+        bus_read, record, now, missed = self.bus.read, self.joints.record, self._time, self._missed
         for sid in sorted(reads):
-            value = await read(sid)
-            if value is not None:
-                positions[sid] = value
+            try:
+                value = await bus_read(sid, reg)
+            except (BusTimeout, CorruptReply) as exc:
+                self._missed_read(sid, exc)
+                continue
+            if missed:
+                missed.pop(sid, None)
+            self.reads += 1
+            record(sid, value, now())  # clock.now(), on the loop it runs on
+            positions[sid] = value
         return positions
 
     async def _run_jobs(self) -> None:
@@ -347,31 +357,22 @@ class ControlLoop:
             else:
                 future.set_result(result)
 
-    async def _read(self, sid: int) -> int | None:
-        try:
-            reg = self._position
-            if reg is None:
-                reg = self._position = self.bus.register(self._position_register)
-            value = await self.bus.read(sid, reg)
-        except (BusTimeout, CorruptReply) as exc:
-            self.missed_reads += 1
-            missed = self._missed.get(sid, 0) + 1
-            self._missed[sid] = missed
-            persistent = missed >= self.max_missed_reads
-            self._fault(sid, exc, persistent)
-            if persistent:
-                leg = self.joints.row(sid).leg
-                raise SafeStop(
-                    f"servo {sid} ({leg}.{self.joints.row(sid).joint}): {missed} reads "
-                    f"in a row failed: {exc}",
-                    servo_id=sid,
-                    leg=leg,
-                ) from exc
-            return None
-        self._missed.pop(sid, None)
-        self.reads += 1
-        self.joints.record(sid, value, self._time())  # clock.now(), on the loop it runs on
-        return value
+    def _missed_read(self, sid: int, exc: BusTimeout | CorruptReply) -> None:
+        """Count a failed READ of ``sid`` and report it; :class:`SafeStop` once it has failed
+        ``max_missed_reads`` times in a row."""
+        self.missed_reads += 1
+        missed = self._missed.get(sid, 0) + 1
+        self._missed[sid] = missed
+        persistent = missed >= self.max_missed_reads
+        self._fault(sid, exc, persistent)
+        if persistent:
+            leg = self.joints.row(sid).leg
+            raise SafeStop(
+                f"servo {sid} ({leg}.{self.joints.row(sid).joint}): {missed} reads "
+                f"in a row failed: {exc}",
+                servo_id=sid,
+                leg=leg,
+            ) from exc
 
     def _fault(self, sid: int, exc: Exception, persistent: bool) -> None:
         if self.events is None or self.events.closed:

@@ -1,0 +1,102 @@
+"""The READ of one register on the idle bus in one coroutine: what ``read`` → ``read_bytes`` →
+``transact`` → ``_execute`` do for the usual reply (the whole status packet in the first read),
+without their three coroutine frames. Anything else falls back to those, or resumes there."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from typing import TYPE_CHECKING
+
+from hexa.bus.client import _READ_REQUESTS, BusOperations, _read_request, raise_for_error
+from hexa.bus.transaction import Transaction
+from hexa.errors import TransportError
+from hexa.protocol.control_table import Register
+from hexa.protocol.errors import decode_error
+from hexa.protocol.packet import HEADER, OVERHEAD, StatusPacket
+
+if TYPE_CHECKING:
+    from hexa.bus.actor import Bus
+
+log = logging.getLogger("hexa.bus.actor")
+
+_current_task = asyncio.current_task
+
+
+class FastRead:
+    """Mixed into :class:`hexa.bus.Bus` ahead of the operations: its ``read``."""
+
+    async def read(
+        self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None
+    ) -> int:
+        """The value of ``register`` (decoded little-endian by its size)."""
+        bus: Bus = self  # type: ignore[assignment]
+        task = bus._task
+        if (
+            type(register) is not Register
+            or task is None
+            or bus._busy
+            or bus._current is not None
+            or bus._queue
+            or bus._closing
+            or bus._failure is not None
+            or bus.echo
+            or (bus._late and servo_id in bus._late)
+        ):  # the general path (which also raises what it should)
+            return await BusOperations.read(bus, servo_id, register, raise_on_error=raise_on_error)
+        count = register.size
+        packet = _READ_REQUESTS.get((servo_id, register.address, count))
+        if packet is None:
+            packet = _read_request(servo_id, register.address, count)
+        if bus.status_return_level(servo_id) < 1:  # read_bytes raises ConfigError
+            return await BusOperations.read(bus, servo_id, register, raise_on_error=raise_on_error)
+        # transact's fast path, then _execute's first attempt
+        txn = Transaction(None, packet, servo_id, count, None, None, False)
+        guard = bus._guard
+        bus._busy = True
+        loop = task.get_loop()
+        guard._owner = _current_task(loop)
+        try:
+            rec = bus._rec
+            rec.transactions += 1
+            txn.t0 = loop.time()
+            txn.timeout_s = bus.timeout_for(len(packet), servo_id, count)
+            bus._write_attempt(txn, loop)
+            data = await bus._transport.read(txn.deadline)
+            if (  # _whole_reply's test, without its StatusPacket (the write cleared the parser)
+                len(data) != count + OVERHEAD
+                or data[0] != 0xFF
+                or data[1] != 0xFF
+                or data[2] != servo_id
+                or data[3] != count + 2
+                or data.find(HEADER, 2) >= 0
+                or (~sum(data[2:-1]) & 0xFF) != data[-1]
+            ):  # anything but the usual reply: _execute takes it from here
+                status = await bus._execute(txn, loop, data)
+                assert status is not None
+                code, params = status.code, status.params
+            else:
+                rec.bytes_rx += len(data)
+                txn.on_wire = False
+                rec.latency.add(loop.time() - txn.t0)
+                code = data[4]
+                params = data[5:-1]
+                bus._last_error[servo_id] = code
+                if code:
+                    rec.servo_errors += 1
+                    log.debug("servo %d error %s", servo_id, decode_error(code))
+        except asyncio.CancelledError:
+            if txn.attempts:  # it reached the wire: the actor finishes it
+                bus._queue.appendleft(txn)
+            raise
+        except TransportError as exc:
+            bus._fail(exc)
+            raise
+        finally:
+            bus._busy = False
+            guard._owner = task
+            if bus._queue or bus._closing or bus._failure is not None:
+                bus._wake()
+        if code and (bus.raise_on_error if raise_on_error is None else raise_on_error):
+            raise_for_error(StatusPacket(servo_id, code, params))
+        return int.from_bytes(params, "little")
