@@ -28,6 +28,9 @@ if TYPE_CHECKING:
 MAX_TORQUE = 1023
 
 
+_OVERLOAD = int(ErrorFlag.OVERLOAD)
+"""The Overload bit as a plain int (``int & IntFlag`` goes through enum's Python code)."""
+
 class StallWatch:
     """Fault and SafeStop when the trunk advanced less than ``fraction`` of the nominal
     ``cycles × stride`` over the last ``cycles`` gait cycles."""
@@ -115,7 +118,7 @@ class OverloadWatch:
             await ctx.tick(read=ids)
             for sid in ids:
                 bits = int(last_error(sid))
-                if bits & ErrorFlag.OVERLOAD:
+                if bits & _OVERLOAD:
                     if sid not in self.reported:
                         await self._overloaded(sid)
                 else:
