@@ -286,3 +286,22 @@ def test_shared_ids_and_a_servo_off_the_shaft_take_the_general_path() -> None:
         assert len(replies) == (2 if servo_id == shared else 1)
         for a, b in zip(fast.servos, slow.servos, strict=True):
             assert bytes(a.memory) == bytes(b.memory), a.id
+
+
+def test_a_reply_due_now_lands_in_a_read_with_no_time_left() -> None:
+    """LoopbackTransport.read lands what has arrived before it looks at its deadline (its
+    test of the first arrival, inline): without wire timing a reply is due the instant of
+    its request, and a read whose deadline is that instant gets it."""
+    import asyncio
+
+    from hexa.sim.virtual_time import run_virtual
+    from hexa.transports.loopback import LoopbackTransport
+
+    async def main() -> bytes:
+        chain = ServoChain.kinematic([4])
+        async with LoopbackTransport(chain, wire_timing=False) as transport:
+            transport.write(_read(4, 36, 2))
+            return await transport.read(asyncio.get_running_loop().time())
+
+    reply = run_virtual(main())
+    assert reply[:5] == b"\xff\xff\x04\x04\x00" and reply[5] | reply[6] << 8 == 512

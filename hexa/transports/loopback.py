@@ -109,7 +109,7 @@ class LoopbackTransport(Transport):
         pending = self._pending
         while True:
             now = loop.time()
-            if pending:
+            if pending and pending[0][0] <= now + _SAME_INSTANT_S:  # (_land's own test)
                 self._land(now)
             if self._buffer or now >= deadline:
                 break
