@@ -11,6 +11,7 @@ import pytest
 
 from hexa.bus import Bus
 from hexa.bus.client import BusOperations
+from hexa.bus.retry import NO_RETRY, RetryPolicy
 from hexa.emulator import ServoChain
 from hexa.emulator.faults import install_faults
 from hexa.faults import FaultSpec, TimedFault
@@ -36,19 +37,35 @@ def _stats(bus: Bus) -> tuple[object, ...]:
             lat.min_s, lat.max_s, {i: bus.last_error(i) for i in IDS})
 
 
-def _faulty_reads(fast: bool, spec: FaultSpec, raise_on_error: bool) -> Trace:
+class QueueingLoopback(LoopbackTransport):
+    """A loopback that queues writes like a UART: a READ after a SYNC WRITE goes on the wire
+    when the SYNC WRITE's bytes are out."""
+
+    queues_writes = True
+
+
+def _faulty_reads(
+    fast: bool, spec: FaultSpec, raise_on_error: bool, queued: bool = False,
+    retry: RetryPolicy | None = None,
+) -> Trace:
     """200 READs of Present Position (and a few of other registers) through ``spec``'s
-    faults: what each gave or raised, and when."""
+    faults (``queued``: a SYNC WRITE before every third, on a transport that queues writes):
+    what each gave or raised, and when."""
     chain = ServoChain.kinematic(IDS)
     install_faults(chain, spec, seed=7)
+    transport = (QueueingLoopback if queued else LoopbackTransport)(chain)
 
     async def main() -> Trace:
         loop = asyncio.get_running_loop()
         trace: Trace = []
-        async with Bus(LoopbackTransport(chain), raise_on_error=raise_on_error) as bus:
+        async with Bus(transport, raise_on_error=raise_on_error, retry=retry) as bus:
             regs = [AX12A["PRESENT_POSITION"], AX12A["PRESENT_TEMPERATURE"], "present_load"]
             for i in range(200):
-                sid, reg = IDS[i % 4], regs[0] if i % 5 else regs[(i // 5) % 3]
+                # two READs of each servo in turn, the second mostly of another register (a
+                # different request, which waits out a late reply to the first)
+                sid, reg = IDS[(i // 2) % 4], regs[(i // 2) % 3] if i % 2 else regs[0]
+                if queued and not i % 3:
+                    await bus.sync_write("GOAL_POSITION", {1: 500 + i, 3: 600 - i})
                 try:
                     value: object = await _read(bus, fast, sid, reg, None)
                 except Exception as exc:
@@ -77,6 +94,16 @@ def test_the_fast_read_gives_what_the_general_path_gives(
     general = _faulty_reads(False, spec, raise_on_error)
     assert len(general) == 201
     assert _faulty_reads(True, spec, raise_on_error) == general
+
+
+@pytest.mark.parametrize("queued", [False, True])
+@pytest.mark.parametrize("retry", [None, NO_RETRY])
+def test_the_fast_read_after_queued_writes_and_without_retries_is_the_general_one(
+    queued: bool, retry: RetryPolicy | None
+) -> None:
+    spec = FaultSpec(corrupt_rate=0.05, drop_rate=0.1, delay_ms=0.4)
+    general = _faulty_reads(False, spec, False, queued, retry)
+    assert _faulty_reads(True, spec, False, queued, retry) == general
 
 
 def _cancelled_and_queued(fast: bool) -> Trace:

@@ -50,19 +50,35 @@ class FastRead:
             packet = _read_request(servo_id, register.address, count)
         if bus.status_return_level(servo_id) < 1:  # read_bytes raises ConfigError
             return await BusOperations.read(bus, servo_id, register, raise_on_error=raise_on_error)
-        # transact's fast path, then _execute's first attempt
-        txn = Transaction(None, packet, servo_id, count, None, None, False)
+        # transact's fast path, then _execute's first attempt (its Transaction made only
+        # when something needs it: a fallback to _execute, or a cancellation after the write)
         guard = bus._guard
         bus._busy = True
         loop = task.get_loop()
         guard._owner = _current_task(loop)
+        txn: Transaction | None = None
+        written = False
         try:
             rec = bus._rec
             rec.transactions += 1
-            txn.t0 = loop.time()
-            txn.timeout_s = bus.timeout_for(len(packet), servo_id, count)
-            bus._write_attempt(txn, loop)
-            data = await bus._transport.read(txn.deadline)
+            t0 = loop.time()
+            timeout = bus.timeout_for(len(packet), servo_id, count)
+            # _write_attempt, inline
+            transport, parser = bus._transport, bus._parser
+            transport.reset_input()
+            if parser._buf:
+                parser.clear()
+            transport.write(packet)
+            start = loop.time()
+            queued = bus._queued_until
+            if queued > start:  # it goes on the wire once the queued bytes are out
+                start = queued
+            bus._attempt_start = start
+            rec.bytes_tx += len(packet)
+            corrupt_before = parser.corrupt
+            deadline = start + timeout
+            written = True
+            data = await transport.read(deadline)
             if (  # _whole_reply's test, without its StatusPacket (the write cleared the parser)
                 len(data) != count + OVERHEAD
                 or data[0] != 0xFF
@@ -72,13 +88,13 @@ class FastRead:
                 or data.find(HEADER, 2) >= 0
                 or (~sum(data[2:-1]) & 0xFF) != data[-1]
             ):  # anything but the usual reply: _execute takes it from here
+                txn = _on_wire(packet, servo_id, count, t0, timeout, deadline, corrupt_before)
                 status = await bus._execute(txn, loop, data)
                 assert status is not None
                 code, params = status.code, status.params
             else:
                 rec.bytes_rx += len(data)
-                txn.on_wire = False
-                rec.latency.add(loop.time() - txn.t0)
+                rec.latency.add(loop.time() - t0)
                 code = data[4]
                 params = data[5:-1]
                 bus._last_error[servo_id] = code
@@ -86,7 +102,9 @@ class FastRead:
                     rec.servo_errors += 1
                     log.debug("servo %d error %s", servo_id, decode_error(code))
         except asyncio.CancelledError:
-            if txn.attempts:  # it reached the wire: the actor finishes it
+            if written:  # it reached the wire: the actor finishes it
+                if txn is None:
+                    txn = _on_wire(packet, servo_id, count, t0, timeout, deadline, corrupt_before)
                 bus._queue.appendleft(txn)
             raise
         except TransportError as exc:
@@ -100,3 +118,19 @@ class FastRead:
         if code and (bus.raise_on_error if raise_on_error is None else raise_on_error):
             raise_for_error(StatusPacket(servo_id, code, params))
         return int.from_bytes(params, "little")
+
+
+def _on_wire(
+    packet: bytes, servo_id: int, count: int, t0: float, timeout: float, deadline: float,
+    corrupt_before: int,
+) -> Transaction:
+    """The Transaction of a READ whose first attempt is on the wire, as ``_write_attempt``
+    leaves it (no echo)."""
+    txn = Transaction(None, packet, servo_id, count, None, None, False)
+    txn.t0 = t0
+    txn.timeout_s = timeout
+    txn.attempts = 1
+    txn.on_wire = True
+    txn.deadline = deadline
+    txn.corrupt_before = corrupt_before
+    return txn
