@@ -4,6 +4,8 @@ import asyncio
 import time
 from typing import Any
 
+import pytest
+
 from hexa import clock
 from hexa.sim.virtual_time import VirtualTimeLoop, run_virtual
 
@@ -105,3 +107,29 @@ def test_sleep_until_lets_earlier_timers_fire_first() -> None:
 
     run_virtual(main())
     assert order == ["timer", 0.005]
+
+
+def test_asyncio_own_iteration_gives_the_same_walk(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The loop's own call_soon/iteration (CPython 3.11) and asyncio's, which every other
+    Python uses, run a twin walk to the same state, bit for bit."""
+    import hashlib
+
+    from hexa.config.models import HexaConfig
+    from hexa.runtime.runner import run
+    from hexa.sim import virtual_time
+
+    def walk() -> tuple[str, int]:
+        async def main(robot: Any) -> tuple[str, int]:
+            await robot.stand_up()
+            await robot.walk(duration_s=1.0)
+            data = robot.backend.twin.world.data
+            digest = hashlib.sha256(data.qpos.tobytes() + data.qvel.tobytes())
+            digest.update(repr(clock.now()).encode())
+            return digest.hexdigest(), robot.loop.ticks
+
+        result: tuple[str, int] = run(main, HexaConfig(), overrides={"gait.name": "adaptive"})
+        return result
+
+    own = walk()
+    monkeypatch.setattr(virtual_time, "OWN_ITERATION", False)
+    assert walk() == own

@@ -25,6 +25,7 @@ import functools
 import heapq
 import operator
 import selectors
+import sys
 from asyncio import base_events, format_helpers
 from collections import deque
 from collections.abc import Callable, Coroutine
@@ -41,6 +42,9 @@ SELF_PIPE_POLL_EVERY = 64
 _MIN_SCHEDULED: int = getattr(base_events, "_MIN_SCHEDULED_TIMER_HANDLES", 100)
 _MIN_CANCELLED: float = getattr(base_events, "_MIN_CANCELLED_TIMER_HANDLES_FRACTION", 0.5)
 _MAX_SELECT_TIMEOUT: float = getattr(base_events, "MAXIMUM_SELECT_TIMEOUT", 24 * 3600)
+OWN_ITERATION = sys.version_info[:2] == (3, 11)
+"""Run the loop's own ``call_soon`` and iteration (written against CPython 3.11's asyncio
+internals); on any other Python the loop uses asyncio's, with the same results, only slower."""
 
 
 class _VirtualSelector(selectors.DefaultSelector):
@@ -109,7 +113,8 @@ def _report(handle: _Handle, exc: BaseException) -> None:
 class VirtualTimeLoop(asyncio.SelectorEventLoop):
     """A selector event loop that keeps virtual time (see the module docstring).
 
-    Outside debug mode it runs its own ``call_soon`` and loop iteration (``_run_once``): the
+    Outside debug mode, on CPython 3.11 (:data:`OWN_ITERATION`), it runs its own ``call_soon``
+    and loop iteration (``_run_once``): the
     same steps in the same order as asyncio's, with the virtual selector's common case (only
     the wake-up pipe, not due for a poll) taken inline — fewer Python calls per iteration.
     """
@@ -135,8 +140,9 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         self._clock_resolution = 1e-9
         # BaseEventLoop.create_future and get_debug (which every new Future asks) without
         # their Python frames: a control loop makes a waiter future a tick per coroutine
-        self.create_future = functools.partial(asyncio.Future, loop=self)  # type: ignore[method-assign]
-        self.get_debug = functools.partial(_debug_of, self)  # type: ignore[method-assign]
+        if OWN_ITERATION:
+            self.create_future = functools.partial(asyncio.Future, loop=self)  # type: ignore[method-assign]
+            self.get_debug = functools.partial(_debug_of, self)  # type: ignore[method-assign]
 
     def time(self) -> float:
         return self._now
@@ -178,7 +184,7 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
         self, callback: Callable[[*_Ts], object], *args: *_Ts,
         context: contextvars.Context | None = None,
     ) -> asyncio.Handle:
-        if self._closed or self._debug:  # asyncio's checks and debug bookkeeping
+        if self._closed or self._debug or not OWN_ITERATION:  # asyncio's checks, debug
             return super().call_soon(callback, *args, context=context)
         handle = _new_handle(_Handle)  # Handle.__init__'s fields, set here
         handle._context = contextvars.copy_context() if context is None else context
@@ -194,7 +200,7 @@ class VirtualTimeLoop(asyncio.SelectorEventLoop):
     def _run_once(self) -> None:
         """One loop iteration: asyncio's ``BaseEventLoop._run_once`` step for step (drop
         cancelled timers, select, due timers to the ready queue, run what was ready)."""
-        if self._debug:
+        if self._debug or not OWN_ITERATION:
             super()._run_once()  # type: ignore[misc]
             return
         scheduled = self._scheduled
