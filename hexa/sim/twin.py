@@ -85,10 +85,7 @@ class TwinShaft(BankSyncWrites):
             world.advance_to(now)
         steps = world.steps
         if steps != self._judged:
-            self._judged = steps
-            publisher = self._publisher
-            if publisher.judged != world.bank.thermal_epoch:  # (publish_state's own test)
-                publisher.publish_state()
+            self._judge(steps)
         i = self._index.get(id(servo))
         if i is None or steps == self._published:
             return
@@ -110,10 +107,15 @@ class TwinShaft(BankSyncWrites):
         world.advance_to(now)
         steps = world.steps
         if steps != self._judged:
-            self._judged = steps
-            publisher = self._publisher
-            if publisher.judged != world.bank.thermal_epoch:  # (publish_state's own test)
-                publisher.publish_state()
+            self._judge(steps)
+
+    def _judge(self, steps: int) -> None:
+        """Bring the error state's inputs (temperature) up to date for physics step ``steps``
+        (the publisher skips the work while the bank's thermal epoch has not moved)."""
+        self._judged = steps
+        publisher = self._publisher
+        if publisher.judged != self.world.bank.thermal_epoch:  # (publish_state's own test)
+            publisher.publish_state()
 
     def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
         i = self._index.get(id(servo))
