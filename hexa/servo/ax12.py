@@ -58,6 +58,16 @@ def quantize_slope(value: int | NDArray[np.int64]) -> NDArray[np.float64]:
     return np.asarray(2.0 ** np.floor(np.log2(v)), dtype=np.float64).clip(2, 128)
 
 
+def _signed_word(value: float) -> int:
+    """One sign-magnitude word of :meth:`AX12Bank.status_words`: ``round(|value|)`` capped
+    at 1023, plus the direction bit if negative (what :meth:`AX12Bank.status_block` gives)."""
+    if value < 0.0:
+        word = round(-value)
+        return (1023 if word > 1023 else word) + DIRECTION_BIT
+    word = round(value)
+    return 1023 if word > 1023 else word
+
+
 def _u16(memory: Buffer, address: int) -> int:
     view = memoryview(memory)
     return int(view[address]) | int(view[address + 1]) << 8
@@ -369,19 +379,7 @@ class AX12Bank:
         position = 0.0 if position < 0.0 else position
         speed *= 1.0 / SPEED_UNIT_TICKS
         word = round(position)  # (never negative: -0.0 rounds to 0)
-        if speed < 0.0:
-            speed_word = round(-speed)
-            speed_word = (1023 if speed_word > 1023 else speed_word) + DIRECTION_BIT
-        else:
-            speed_word = round(speed)
-            speed_word = 1023 if speed_word > 1023 else speed_word
-        if load < 0.0:
-            load_word = round(-load)
-            load_word = (1023 if load_word > 1023 else load_word) + DIRECTION_BIT
-        else:
-            load_word = round(load)
-            load_word = 1023 if load_word > 1023 else load_word
-        return 1023 if word > 1023 else word, speed_word, load_word
+        return 1023 if word > 1023 else word, _signed_word(speed), _signed_word(load)
 
     def moving_one(self, i: int, speed: float) -> bool:
         """:meth:`moving` of servo ``i`` alone."""
