@@ -17,9 +17,8 @@ gait:
   swing_height_m: 0.055      # over the blocks (up to 6 cm high)
   swing_up_s: 0.3
   stability_margin_m: 0.01
-  # The heading hold's per-step corrections, on this robot's short reach over the blocks,
-  # cost it most of its stride (0.09 m against 0.22 m in 40 s): held open loop here.
-  heading_hold: {enabled: false}
+  # heading hold on (the gait's default): the crawl's corrections act on each cycle's mean
+  # (docs/adaptive.md, "Heading and track hold")
   params:
     order: crawl             # left-hind, left-fore, right-hind, right-fore; the trunk swayed
     reads: [femur]

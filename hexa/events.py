@@ -51,7 +51,8 @@ class StrikeTruth:
     (:mod:`hexa.runtime.contact_truth`)."""
 
     true: bool
-    """The foot touched the ground, or hung at most a few mm above it (``NEAR_M``)."""
+    """The foot touched the ground, or was at most a few mm from it (``NEAR_M``) — from any
+    ground surface, a block's side included."""
     touching: bool
     """A MuJoCo contact between the foot and the ground."""
     clearance_m: float
@@ -64,6 +65,10 @@ class StrikeTruth:
     touched_before: bool = False
     """The foot had touched the ground earlier in this swing-down (a false strike with it: the
     foot touched a block's edge and slid off before the strike was decided)."""
+    distance_m: float | None = None
+    """Smallest distance from the foot to any ground surface [m] (≤ 0: touching; capped at a
+    few cm); beside a block it is the gap to the block's side, where ``clearance_m`` is the
+    height above the lower ground under the foot."""
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -114,3 +114,56 @@ def test_asking_the_twin_for_its_truth_changes_nothing_it_does() -> None:
     plain = run(lambda robot: main(robot, False), ROUGH, overrides=FLAT)
     asked = run(lambda robot: main(robot, True), ROUGH, overrides=FLAT)
     assert plain == asked
+
+
+class _Beside:
+    """A twin's truth of one foot hanging 4 cm above the floor, ``gap_m`` from a block's
+    side."""
+
+    def __init__(self, gap_m: float) -> None:
+        self.gap_m = gap_m
+
+    def foot_truth(self, leg: str, at: float) -> Any:
+        from hexa.runtime.backend import FootTruth
+
+        return FootTruth(False, 0.04, False)
+
+    def foot_distance(self, leg: str, at: float) -> float:
+        return self.gap_m
+
+
+@pytest.mark.parametrize(("gap_m", "true"), [(0.001, True), (0.01, False)])
+def test_a_strike_against_a_blocks_side_is_true_and_counted_apart(gap_m: float,
+                                                                   true: bool) -> None:
+    import asyncio
+
+    from hexa.runtime.contact_truth import ContactJudge
+
+    judge = ContactJudge(_Beside(gap_m))  # type: ignore[arg-type]
+
+    async def strike_once() -> Any:  # the judge reads the running loop's clock
+        judge.observe(PhaseChange(time=0.0, leg="lf", phase="swing_down"))
+        return judge.observe(FootStrike(time=0.1, leg="lf", servo_id=2, position=500.0,
+                                        expected=505.0, error=5.0, threshold=3.0))
+
+    strike = asyncio.run(strike_once())
+    assert isinstance(strike, FootStrike) and strike.truth is not None
+    assert strike.truth.true is true and strike.truth.distance_m == gap_m
+    contact = judge.summary().as_dict()
+    assert (contact["true"], contact["false"]) == ((1, 0) if true else (0, 1))
+    assert contact["true_near_block_side"] == int(true)
+
+
+def test_hexa_run_on_the_mockup_strikes_nothing_in_the_air_for_its_first_20_s(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The shipped fast walk through ``hexa run`` (watchdog on, terrain seed 0): about 55
+    strikes over the first blocks, every one true — none with the femur still dragged by the
+    swing-forward when its swing-down started — and no touch-down missed."""
+    from hexa.cli.main import main
+
+    assert main(["run", str(ROUGH), "--duration", "20", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    contact = summary["contact"]
+    assert contact["strikes"] >= 50
+    assert contact["false"] == 0 and contact["missed"] == 0

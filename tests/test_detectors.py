@@ -188,6 +188,26 @@ def test_predictive_strikes_on_a_lag_only() -> None:
     assert strike is not None and strike.error > 4
 
 
+def test_predictive_takes_a_lag_present_as_the_swing_down_starts_for_no_strike() -> None:
+    # a femur held 5 ticks back from its first judged step on (a tibia still arriving drags
+    # it: the foot is in the air at its lift) does not strike at ε 4; the ground opening the
+    # lag by 6 more ticks during the swing-down does
+    detector = _predictive(4)
+    swing = SwingDown(LEG.name, IDS, (512.0, 700.0, 512.0), (512.0, 300.0, 512.0), 250,
+                      0.004, 0.0)
+    detector.begin(swing)
+
+    def step(k: int, behind: float) -> SwingDownStep:
+        set_points = swing.set_point(k)
+        probe = SwingDownStep(swing, k, set_points, {}, 0.004 * k)
+        model = detector.expected(probe, 1)
+        return SwingDownStep(swing, k, set_points, {IDS[1]: round(model + behind)}, 0.004 * k)
+
+    assert all(detector.step(step(k, 5.0)) is None for k in range(1, 30))
+    strike = detector.step(step(30, 11.0))
+    assert strike is not None and strike.error > 4
+
+
 def test_only_the_joints_a_detector_reads_are_judged() -> None:
     # a tibia read in the same tick (the watchdog's) lags its set point by far more than ε:
     # not this detector's to judge, so no strike

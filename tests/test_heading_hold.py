@@ -99,6 +99,31 @@ def test_a_lateral_offset_steers_the_walking_direction_back() -> None:
     assert math.degrees(side) == pytest.approx(-math.degrees(math.atan(0.5 * 0.02 / 0.035)))
 
 
+def test_a_crawl_corrects_its_cycles_mean_not_the_gaits_own_periodic_yaw() -> None:
+    """A four-step cycle whose trunk yaws +3, -1, -1, -1 degrees with the gait (no drift: the
+    mean is 0) gets no correction once a cycle is seen; a drift of the whole cycle does, at
+    half the per-step gain (2 / 4 steps). A two-step cycle is corrected step by step."""
+    hold = HeadingHold(HeadingHoldConfig(yaw_gain=0.8, max_turn_deg=20.0))
+    ctx = _Ctx()
+    hold.begin(ctx)  # type: ignore[arg-type]
+    turns = []
+    for k in range(8):
+        ctx.imu.value = math.radians((3.0, -1.0, -1.0, -1.0)[k % 4])  # type: ignore[union-attr]
+        turns.append(hold.correct(ctx, turn_rad=0.0, direction_rad=0.0, step_m=0.01,
+                                  cycle_steps=4).turn_rad)
+    assert [math.degrees(t) for t in turns[3:]] == pytest.approx([0.0] * 5, abs=1e-9)
+    ctx.imu.value = math.radians(2.0)  # type: ignore[union-attr]
+    for _ in range(4):
+        turn = hold.correct(ctx, turn_rad=0.0, direction_rad=0.0, step_m=0.01, cycle_steps=4)
+    assert math.degrees(turn.turn_rad) == pytest.approx(-0.8 * 0.5 * 2.0)
+    tripod = HeadingHold(HeadingHoldConfig(yaw_gain=0.8, max_turn_deg=20.0))
+    ctx = _Ctx()
+    tripod.begin(ctx)  # type: ignore[arg-type]
+    ctx.imu.value = math.radians(3.0)  # type: ignore[union-attr]
+    turn = tripod.correct(ctx, turn_rad=0.0, direction_rad=0.0, step_m=0.04, cycle_steps=2)
+    assert math.degrees(turn.turn_rad) == pytest.approx(-0.8 * 3.0)
+
+
 def test_the_odometry_step_is_turned_to_the_imu_heading() -> None:
     """The odometry says straight ahead, the IMU that the trunk had turned 90 degrees left:
     the step went across the track."""

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -84,3 +85,34 @@ def test_same_config_and_seed_give_identical_data() -> None:
     first, second = _record(seed=4), _record(seed=4)
     assert np.array_equal(first, second)
     assert not np.array_equal(first, _record(seed=5))
+
+
+def test_a_foots_distance_to_the_ground_includes_a_blocks_side() -> None:
+    """Standing on flat ground a foot's distance to the ground is its clearance; lifted beside
+    a block's side (the trunk moved so that the foot hangs a few mm from the side, over the
+    lower floor) the distance is that gap while the clearance is the height above the floor."""
+    world = _standing()
+    world.advance_to(1.0)
+    for leg in world.rm.legs:
+        touching, clearance, _ = world.foot_truth(leg)
+        assert touching
+        assert world.foot_distance(leg) == pytest.approx(min(clearance, 0.0), abs=1e-3)
+    sim = SimConfig(terrain=TerrainConfig(name="mockup"))
+    world = World(ROBOT, sim)
+    world.hold(world.stance_ticks, torque=True)
+    world.advance_to(0.5)
+    terrain = world.terrain
+    leg = world.rm.legs[0]
+    foot = world.rm.foot_geoms[0]
+    radius = float(world.model.geom_size[foot][0])
+    # put the trunk so the first foot hangs 2 mm before the first row of blocks, 3 cm up
+    x, y, z = world.data.geom_xpos[foot].tolist()
+    block_x = terrain.start - radius - 0.002
+    world.data.qpos[0] += block_x - x
+    world.data.qpos[2] += 0.03 + terrain.height_at(block_x, y) + radius - z
+    mujoco.mj_forward(world.model, world.data)
+    _, clearance, _ = world.foot_truth(leg)
+    assert clearance == pytest.approx(0.03, abs=1e-3)
+    j = int((y + terrain.ny * terrain.block / 2) / terrain.block)
+    assert terrain.heights[0, j] > 0.04  # seed 0: the block's side rises past the foot
+    assert world.foot_distance(leg) == pytest.approx(0.002, abs=1e-3)

@@ -167,7 +167,7 @@ class Gait(abc.ABC):
         n = len(self.order)
         fix = self.heading_hold.correct(
             ctx, turn_rad=motion.yaw_step(n), direction_rad=math.radians(motion.direction_deg),
-            step_m=motion.stride_m / n,
+            step_m=motion.stride_m / n, cycle_steps=n,
         )
         if fix.turn_rad == 0.0 and fix.side_rad == 0.0:
             return motion

@@ -25,7 +25,7 @@ once.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from hexa.log import get_logger
@@ -62,6 +62,10 @@ class _Track:
     """Commanded heading change since the walk started [rad]."""
     lateral: float = 0.0
     error: float = 0.0
+    errors: list[float] = field(default_factory=list)
+    """The heading errors measured at the last steps (at most a gait cycle's)."""
+    laterals: list[float] = field(default_factory=list)
+    """The lateral offsets estimated at the last steps (at most a gait cycle's)."""
 
 
 class HeadingHold:
@@ -113,11 +117,22 @@ class HeadingHold:
         self._track = _Track(yaw, yaw, body.yaw, body.x, body.y, body.yaw)
 
     def correct(
-        self, ctx: GaitContext, *, turn_rad: float, direction_rad: float, step_m: float
+        self, ctx: GaitContext, *, turn_rad: float, direction_rad: float, step_m: float,
+        cycle_steps: int = 1,
     ) -> StepCorrection:
         """The correction of the next step, whose command is a turn of ``turn_rad``, walking
-        ``direction_rad`` off the trunk's heading, ``step_m`` of trunk travel. Measures the
-        heading and the step just walked, then advances the commanded heading by the turn."""
+        ``direction_rad`` off the trunk's heading, ``step_m`` of trunk travel, in a gait
+        cycle of ``cycle_steps`` steps. Measures the heading and the step just walked, then
+        advances the commanded heading by the turn.
+
+        In a cycle of more than two steps the correction acts on the errors averaged over the
+        last cycle: within it the trunk yaws and sways with the gait itself (a crawl's trunk
+        stands over the centroid of other feet after each of its four steps, up to a few
+        degrees and a centimetre apart), and a hold correcting each step's sample steers
+        against that periodic motion, not the drift. The gain is then shared out over the
+        cycle (``yaw_gain`` and ``track_gain`` × 2 / ``cycle_steps``), which keeps the
+        averaged loop about as damped as the per-step one. A two-step cycle (the tripod's two
+        mirror-image steps) is corrected step by step."""
         t = self._track
         sensor = ctx.imu
         yaw = None if sensor is None or t is None else sensor.yaw()
@@ -135,14 +150,25 @@ class HeadingHold:
         t.lateral += -math.sin(walking) * ex + math.cos(walking) * ey
         t.imu_yaw, t.x, t.y, t.odo_yaw = yaw, body.x, body.y, body.yaw
         cfg = self.config
-        error = t.error = (yaw - t.imu_yaw0) - t.commanded
-        turn = _clamp(-cfg.yaw_gain * error, self.max_turn)
+        t.error = (yaw - t.imu_yaw0) - t.commanded
+        window = cycle_steps if cycle_steps > 2 else 1
+        error = _average(t.errors, t.error, window)
+        lateral = _average(t.laterals, t.lateral, window)
+        share = min(1.0, 2.0 / window)
+        turn = _clamp(-cfg.yaw_gain * share * error, self.max_turn)
         side = 0.0
         if step_m > 0:
-            side = _clamp(math.atan(-cfg.track_gain * t.lateral / step_m), self.max_side)
+            side = _clamp(math.atan(-cfg.track_gain * share * lateral / step_m), self.max_side)
         t.commanded += turn_rad
         self.correction = StepCorrection(turn, side)
         return self.correction
+
+
+def _average(samples: list[float], value: float, window: int) -> float:
+    """Append ``value`` to ``samples``, keep the last ``window``, return their mean."""
+    samples.append(value)
+    del samples[:-window]
+    return sum(samples) / len(samples)
 
 
 def _clamp(value: float, limit: float) -> float:

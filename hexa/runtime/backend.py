@@ -105,6 +105,14 @@ class Backend:
         touching, gap, leg_touching = self.twin.world.foot_truth(leg)
         return FootTruth(touching, gap, leg_touching)
 
+    def foot_distance(self, leg: str, at: float) -> float | None:
+        """Smallest distance from ``leg``'s foot to any ground surface at loop time ``at``
+        (a block's side included) [m]; ``None`` without a twin."""
+        if self.twin is None:
+            return None
+        self.twin.advance(at - self.t0)
+        return self.twin.world.foot_distance(leg)
+
     def drain_imu(self) -> ImuSamples | None:
         """IMU samples since the last drain (twin only)."""
         return None if self.twin is None else self.twin.world.imu.drain()

@@ -8,8 +8,13 @@ swinging down. Definitions (docs/adaptive.md, "Contact truth"):
 
 - a strike is **true** when, at the instant it was decided (the gait's detector returned it,
   just after the tick whose reads fired it), its foot touched the ground — a MuJoCo contact of
-  the foot sphere with a ground geom — or hung at most :data:`NEAR_M` above the ground under it;
-  else it is **false**;
+  the foot sphere with a ground geom — or was at most :data:`NEAR_M` from it: from the ground
+  under it, or from any ground surface (a block's side: a foot rubbing down a block's side
+  touches it on and off from one physics step to the next); else it is **false**. The strikes
+  true only by that distance — not touching, more than :data:`NEAR_M` above the ground under
+  the foot, within :data:`NEAR_M` of a block's side — are counted apart
+  (``true_near_block_side``): they are what a judge of the height above the ground under the
+  foot alone would call false;
 - a swing-down is **missed** when its foot touched the ground at some tick while it swung down
   and the swing-down ended (``stance``) without a strike (only in a run with a contact
   detector: an open-loop gait's swing-downs end on the ground unstruck by design);
@@ -74,11 +79,15 @@ class ContactSummary:
     """False strikes decided while another part of the leg (its shin) touched the ground."""
     false_touched_before: int = 0
     """False strikes whose foot had touched earlier in the swing-down and left (slid off)."""
+    true_near_block_side: int = 0
+    """True strikes only by the foot's distance to a block's side: not touching, more than
+    ``NEAR_M`` above the ground under it, within ``NEAR_M`` of a block."""
     delays_ms: tuple[float, ...] = field(default=(), repr=False)
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON object: ``strikes``, ``true``, ``false``, ``missed``, ``delay_ms_median``,
-        ``delay_ms_p95``, ``swing_downs``, ``false_leg_touching``, ``false_touched_before``."""
+        ``delay_ms_p95``, ``swing_downs``, ``false_leg_touching``, ``false_touched_before``,
+        ``true_near_block_side``."""
         out = dataclasses.asdict(self)
         del out["delays_ms"]
         return out
@@ -136,13 +145,18 @@ class ContactJudge:
         if down is not None and foot.touching and down.touched_at is None:
             down.touched_at = self._first_touch(down, now, foot.clearance_m)
         touched = down.touched_at if down is not None else None
-        true = foot.touching or foot.clearance_m <= self.near_m
+        distance = None
+        if not foot.touching and foot.clearance_m > self.near_m:
+            distance = self.backend.foot_distance(leg, now)
+        beside = distance is not None and distance <= self.near_m
+        true = foot.touching or foot.clearance_m <= self.near_m or beside
         delay = None
         if true and touched is not None:
             delay = round((now - touched) * 1e3, 3)
         truth = StrikeTruth(true=true, touching=foot.touching,
                             clearance_m=round(foot.clearance_m, 6), delay_ms=delay,
-                            leg_touching=foot.leg_touching, touched_before=touched is not None)
+                            leg_touching=foot.leg_touching, touched_before=touched is not None,
+                            distance_m=None if distance is None else round(distance, 6))
         if down is not None:
             down.strike = truth
         self._judged.append(truth)
@@ -190,6 +204,7 @@ class ContactJudge:
             delay_ms_p95=_nearest_rank(delays, 0.95), swing_downs=self.swing_downs,
             false_leg_touching=sum(not t.true and t.leg_touching for t in judged),
             false_touched_before=sum(not t.true and t.touched_before for t in judged),
+            true_near_block_side=sum(t.true and t.distance_m is not None for t in judged),
             delays_ms=tuple(delays),
         )
 

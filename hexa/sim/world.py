@@ -30,6 +30,8 @@ from hexa.sim.terrain import Terrain, load_terrain
 
 F64 = NDArray[np.float64]
 FALL_TILT = math.radians(45.0)
+FOOT_DISTANCE_MAX = 0.05
+"""How far :meth:`World.foot_distance` looks for the ground [m]."""
 
 
 class World:
@@ -97,6 +99,9 @@ class World:
             for leg, foot in zip(self.rm.legs, self.rm.foot_geoms, strict=True)
         ]
         """Per leg, its geoms other than the foot (links, servo cases)."""
+        self._ground_geoms = tuple(int(g) for g in range(self.model.ngeom)
+                                   if not self.rm.robot_geoms[g])
+        """Every geom of the terrain (floor, blocks)."""
         self.stance_ticks = self._stance_ticks()
         """Stance set points in servo order."""
         self.place(self.stance_ticks)
@@ -276,6 +281,16 @@ class World:
             elif g in parts:
                 other = True
         return touching, gap, other
+
+    def foot_distance(self, leg: str, within: float = FOOT_DISTANCE_MAX) -> float:
+        """Smallest distance from ``leg``'s foot sphere to any ground surface [m] — a block's
+        top, its side, the floor (≤ 0 when touching or pressed in); ``within`` when farther
+        (MuJoCo's ``mj_geomDistance``)."""
+        foot = self.rm.foot_geoms[self.rm.legs.index(leg)]
+        best = within
+        for g in self._ground_geoms:
+            best = min(best, mujoco.mj_geomDistance(self.model, self.data, foot, g, within, None))
+        return float(best)
 
     @property
     def fell(self) -> bool:

@@ -265,7 +265,12 @@ class PredictiveDetector(PositionErrorDetector):
         hold a foot back. Then each joint's bias moves by :meth:`track` of the remaining
         difference while that is under ¾ ε either way: a model mismatch is absorbed, a foot
         strike — the lag opening by up to Δθ a step — is not, and a slow push stops the
-        tracking once past ¾ ε."""
+        tracking once past ¾ ε.
+
+        A lag already above ¾ ε at the swing-down's first judged step is not the ground's —
+        the foot meets the ground only after descending from its lift; a femur held back there
+        is the swing-forward's leftover (a tibia still arriving drags it) — so it is taken off
+        the lag for the rest of the swing-down: a strike is a lag that opens *during* it."""
         found = super().errors(step)
         model = self._models.get(step.leg)
         if model is None:
@@ -282,7 +287,9 @@ class PredictiveDetector(PositionErrorDetector):
             lag = (expected - read) * down
             if judged and error < band:
                 model.bias[sid] += self.track(step.swing, lag > 0) * (read - expected)
-            out.append((sid, read, expected, max(lag, 0.0)))
+            if judged and sid not in model.start_lag:
+                model.start_lag[sid] = lag if lag > band else 0.0
+            out.append((sid, read, expected, max(lag, 0.0) - model.start_lag.get(sid, 0.0)))
         return out
 
 
@@ -301,6 +308,9 @@ class _SwingModel:
             for sid in self.read_ids
         }
         self.commanded = 0
+        self.start_lag: dict[int, float] = {}
+        """Lag of each joint at the first judged step when above ¾ ε, else 0 [ticks]: not the
+        ground's (:meth:`PredictiveDetector.errors`)."""
         self.bias: dict[int, float] = dict.fromkeys(self.read_ids, 0.0)
         """Offset of each joint from the model [ticks], tracked
         (:meth:`PredictiveDetector.track`)."""
