@@ -345,3 +345,31 @@ def test_a_published_tick_is_a_frozen_tick() -> None:
     assert tick.written_at is not None and set(tick.read_at) == {2}
     with pytest.raises(AttributeError):
         tick.index = 8  # type: ignore[misc]
+
+
+def test_spare_reads_fill_the_room_a_tick_has_and_never_overrun_it() -> None:
+    # at the default 500 µs return delay a READ takes 0.66 ms on the wire: a 2 ms tick holds
+    # three; asked for two and four spare, it reads the two and as many spare as fit (the
+    # loop times its READs from the first one on)
+    async def main() -> tuple[list[Tick], int, int]:
+        joints = JointTable(ROBOT)
+        async with Bus(LoopbackTransport(_chain())) as bus, ControlLoop(bus, joints, 0.002) as loop:
+            ticks = [await loop.next_tick(read=[1, 2], spare=[3, 4, 5, 6]) for _ in range(20)]
+            return ticks, loop.overruns, loop.spare_skipped
+
+    ticks, overruns, skipped = run_virtual(main())
+    assert overruns == 0
+    for tick in ticks:
+        assert list(tick.positions) == [1, 2, 3]
+    assert skipped == 3 * 20
+
+
+def test_spare_reads_are_all_made_where_the_tick_has_room() -> None:
+    async def main() -> list[Tick]:
+        joints = JointTable(ROBOT)
+        async with Bus(LoopbackTransport(_chain())) as bus, ControlLoop(bus, joints, 0.004) as loop:
+            return [await loop.next_tick(read=[7], spare=[1, 7, 12]) for _ in range(10)]
+
+    for tick in run_virtual(main()):
+        assert list(tick.positions) == [1, 7, 12]  # one READ of 7, ascending ids
+        assert tick.finished - tick.time < 0.004

@@ -20,6 +20,12 @@ commanded before that call are written by that same tick. So one swing-down step
     tick = await loop.next_tick(read=[femur])
     tick.positions[femur]  # present position right after the write
 
+Reads asked for as *spare* (``next_tick(spare=ids)``: the safety watchdog's liveness READs) are
+made only where the tick has room for them: before each, the loop predicts from its measured
+READ durations and the host's work between ticks whether it and the tick's remaining reads still
+end before the next deadline, and skips it otherwise. A tick on a slow port then keeps its period
+and the watchdog's rotation waits; where every tick has room (the twin) all are read.
+
 A read that fails after the bus's retries is left out of ``Tick.positions``, counted, and
 reported as a :class:`~hexa.events.Fault`; ``max_missed_reads`` consecutive failures of one servo
 end the loop with :class:`~hexa.errors.SafeStop`, which every waiter receives.
@@ -32,6 +38,7 @@ import contextlib
 import statistics
 import types
 from collections.abc import Awaitable, Callable, Generator, Iterable, Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
 
@@ -53,6 +60,9 @@ def _yield() -> Generator[None, None, None]:
     yield
 
 
+ESTIMATE_WEIGHT = 0.1
+"""Weight of a new sample in the loop's running estimates of a READ and of the host's work
+between ticks (exponential averages)."""
 MAX_PERIOD_SAMPLES = 100_000
 """Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
 
@@ -145,6 +155,17 @@ class ControlLoop:
         self._task: asyncio.Task[None] | None = None
         self._waiters: list[asyncio.Future[Tick]] = []
         self._reads: set[int] = set()
+        self._spare: set[int] = set()
+        self._read_s: float | None = None
+        """Running estimate of one READ on this bus [s] (``None`` before one was timed)."""
+        self._first_read_s: float | None = None
+        """The same for the first READ after a SYNC WRITE (a UART still sending the write
+        delays it)."""
+        self._host_s = 0.0
+        """Running estimate of the host's work between a tick's end and the next one [s]."""
+        self._finished: float | None = None
+        self.spare_skipped = 0
+        """Spare reads left out because the tick had no room for them."""
         self._jobs: list[tuple[BusJob, asyncio.Future[Any]]] = []
         self._listeners: list[TickListener] = []
         self._missed: dict[int, int] = {}
@@ -220,13 +241,16 @@ class ControlLoop:
 
     # -- the coroutines' side -----------------------------------------------------------------
 
-    async def next_tick(self, read: Iterable[int] = ()) -> Tick:
-        """Wait for the next tick to start and finish; ``read`` joins its read set.
+    async def next_tick(self, read: Iterable[int] = (), spare: Iterable[int] = ()) -> Tick:
+        """Wait for the next tick to start and finish; ``read`` joins its read set, ``spare``
+        its spare reads (read only where the tick has room: see the module).
 
         Cancelling one waiter never disturbs the others. Raises the loop's failure (e.g.
         :class:`SafeStop`) if it died, ``RuntimeError`` if it is not running.
         """
         waiter = self.tick_future(read)
+        if spare:
+            self._spare.update(spare)
         try:
             return await waiter
         except BaseException:  # cancelled: leave the others' list as it was, less this one
@@ -249,6 +273,11 @@ class ControlLoop:
         waiter: asyncio.Future[Tick] = self._create_future()
         self._waiters.append(waiter)
         return waiter
+
+    def missed_in_a_row(self, servo_id: int) -> int:
+        """How many of ``servo_id``'s latest READs failed in a row (0 after one that answered,
+        and for a servo not read yet)."""
+        return self._missed.get(servo_id, 0)
 
     def servo_error(self, servo_id: int) -> int:
         """The error byte of ``servo_id``'s latest status packet (0 before any), e.g. the
@@ -322,6 +351,9 @@ class ControlLoop:
                 # instant that sleep would wake at, and there is no yield either: the loop
                 # iteration its wake-up would take runs nothing but this task.
                 t = loop.time()
+                finished = self._finished
+                if finished is not None:  # the woken coroutines' work since the last tick
+                    self._host_s += ESTIMATE_WEIGHT * (t - finished - self._host_s)
                 deadline = ticker.next_deadline(t)
                 if deadline is not None:
                     delay = deadline - t
@@ -339,8 +371,11 @@ class ControlLoop:
                     if len(periods) >= MAX_PERIOD_SAMPLES:
                         del periods[::2]
                 self._last_start = start
-                waiters, reads = self._waiters, self._reads
+                waiters, reads, spare = self._waiters, self._reads, self._spare
                 self._waiters, self._reads = [], set()
+                if spare:
+                    self._spare = set()
+                    spare -= reads
                 try:
                     written = joints.changed()
                     written_at = None
@@ -354,9 +389,11 @@ class ControlLoop:
                         written_at = loop.time()
                         joints.mark_written(written)
                         self.writes += 1
-                    if reads:
+                    if reads or spare:
                         read_at: dict[int, float] = {}
-                        positions = await self._read_all(reads, read_at)
+                        end_by = (t if deadline is None else deadline) + self.period_s
+                        positions = await self._read_all(reads, read_at, spare, end_by,
+                                                         written_at)
                     else:
                         positions, read_at = {}, {}
                     if self._jobs:
@@ -373,6 +410,7 @@ class ControlLoop:
                 if self._listeners:
                     for listener in tuple(self._listeners):
                         listener(tick)
+                self._finished = tick.finished
                 await _yield()  # let the woken coroutines command the next tick
         except Exception as exc:  # kept for stop() and the waiters, not left in the task
             self._failure = exc
@@ -384,32 +422,70 @@ class ControlLoop:
                 if not waiter.done():
                     waiter.set_exception(exc)
 
-    async def _read_all(self, reads: set[int], read_at: dict[int, float]) -> dict[int, int]:
-        """This tick's READs, in ascending id order (a failed one left out); each reply's
-        arrival time goes into ``read_at``."""
+    async def _read_all(
+        self, reads: set[int], read_at: dict[int, float], spare: AbstractSet[int] = frozenset(),
+        end_by: float = float("inf"), written_at: float | None = None,
+    ) -> dict[int, int]:
+        """This tick's READs, in ascending id order (a failed one left out), each spare one only
+        where it and the reads still to come fit before ``end_by`` (:meth:`_room_for`); each
+        reply's arrival time goes into ``read_at``."""
         positions: dict[int, int] = {}
         reg = self._position
         if reg is None:
             reg = self._position = self.bus.register(self._position_register)
-        if self.group_read != "single" and len(reads) > 1:
-            grouped = await self._read_group(sorted(reads), reg, read_at)
+        if self.group_read != "single" and len(reads) + len(spare) > 1:
+            grouped = await self._read_group(sorted(reads | spare), reg, read_at)
             if grouped is not None:
                 return grouped
         bus_read, record, now, missed = self.bus.read, self.joints.record, self._time, self._missed
-        for sid in sorted(reads):
+        order = sorted(reads | spare) if spare else sorted(reads)
+        left = len(reads)
+        first = written_at is not None
+        before = now()
+        weight = ESTIMATE_WEIGHT
+        for sid in order:
+            if sid in spare:
+                if not self._room_for(left, first, before, end_by):
+                    self.spare_skipped += 1
+                    continue
+            else:
+                left -= 1
             try:
                 value = await bus_read(sid, reg)
             except (BusTimeout, CorruptReply) as exc:
                 self._missed_read(sid, exc)
+                before = now()
+                first = False
                 continue
             if missed:
                 missed.pop(sid, None)
             self.reads += 1
             at = now()  # clock.now(), on the loop it runs on: the reply has just arrived
+            took = at - before
+            if first:
+                estimate = self._first_read_s
+                self._first_read_s = took if estimate is None else estimate + weight * (
+                    took - estimate)
+                first = False
+            else:
+                estimate = self._read_s
+                self._read_s = took if estimate is None else estimate + weight * (
+                    took - estimate)
+            before = at
             record(sid, value, at)
             positions[sid] = value
             read_at[sid] = at
         return positions
+
+    def _room_for(self, must_left: int, first: bool, now: float, end_by: float) -> bool:
+        """Whether a spare READ now and the ``must_left`` reads after it end, with the host's
+        work between ticks, before ``end_by``; ``first``: it follows the tick's SYNC WRITE.
+        Before any READ was timed there is room."""
+        read_s = self._read_s
+        first_s = self._first_read_s if first else read_s
+        if read_s is None or first_s is None:
+            return True
+        return now + first_s + must_left * read_s + self._host_s <= end_by
 
     async def _read_group(
         self, ids: list[int], reg: Register, read_at: dict[int, float]

@@ -2,9 +2,12 @@
 
 An open-loop gait only SYNC WRITEs, which no servo answers, so a servo gone silent would go
 unnoticed. The :class:`Watchdog` adds a rotating batch of liveness READs to every control tick
-(sized to a share of the period) and reads a servo that missed once on every tick after, so the
-control loop's consecutive-miss rule raises :class:`~hexa.errors.SafeStop` a few ticks after the
-servo falls silent (in the twin: 40–95 ms at t_con 10 ms, see docs/reliability.md).
+(sized to a share of the period) as *spare* reads — made only where the tick has room for them,
+so they never stretch t_con (:mod:`hexa.runtime.control_loop`) — reads the servo left unread
+longest on the next tick whatever it costs once it is :data:`OVERDUE_S` overdue, and reads a
+servo that missed once on every tick after, so the control loop's consecutive-miss rule raises
+:class:`~hexa.errors.SafeStop` a few ticks after the servo falls silent (in the twin: 40–95 ms at
+t_con 10 ms, see docs/reliability.md).
 
 When the control loop has died of such a fault, the posture code that goes through the loop can
 no longer run. :func:`safe_stop` then works on the bus directly: the legs hold their last set
@@ -46,6 +49,10 @@ SIT_CLEARANCE_M = 0.01
 """Trunk underside above the ground when lowered."""
 SHUTDOWN_BITS = int(ErrorFlag.OVERLOAD | ErrorFlag.OVERHEATING)
 """Error bits that end a run: the AX-12A's default Shutdown mask (36)."""
+OVERDUE_S = 1.0
+"""Time after which a servo no READ reached is read on the next tick even when the tick has no
+room (one such servo a tick, the longest unread first): a port too slow for spare reads during
+a swing-down still gets its liveness, at the cost of an overrun now and then."""
 REACH_STEPS = 40
 """Resolution of the search for the lowest reachable pose."""
 
@@ -102,7 +109,9 @@ class Watchdog:
             raise RuntimeError("a Watchdog can be started once")
         loop = asyncio.get_running_loop()
         self._alarm = loop.create_future()
-        self._withdraw = self.loop.reserve_reads(self, self.batch)
+        # what a tick must carry for liveness: one READ (a suspect, an overdue servo); the rest
+        # of the batch is read only where the tick has room
+        self._withdraw = self.loop.reserve_reads(self, min(1, self.batch))
         self._task = loop.create_task(self._run(), name="hexa-watchdog")
 
     async def alarm(self) -> SafeStop:
@@ -133,17 +142,34 @@ class Watchdog:
     async def _run(self) -> None:
         if not self.ids:
             return
+        ids, n = self.ids, len(self.ids)
         start = 0
+        overdue_ticks = max(OVERDUE_S / self.loop.period_s, 2 * self.cycle_ticks)
+        last_read: dict[int, int] = {}
+        index = -1
         while True:
-            batch = [self.ids[(start + k) % len(self.ids)] for k in range(self.batch)]
-            start = (start + self.batch) % len(self.ids)
-            wanted = set(batch) | self.suspects
+            batch = [ids[(start + k) % n] for k in range(self.batch)]
+            wanted = set(self.suspects)
+            if last_read:
+                oldest = min(ids, key=last_read.__getitem__)
+                if index - last_read[oldest] > overdue_ticks:
+                    wanted.add(oldest)
             try:
-                tick = await self.loop.next_tick(read=wanted)
+                tick = await self.loop.next_tick(read=wanted, spare=batch)
             except (HexaError, RuntimeError):
                 return  # the loop died (the gait gets its SafeStop) or was stopped
-            self.suspects = {sid for sid in wanted if sid not in tick.positions}
-            alerted = self._check_alarms(tick.positions)
+            index = tick.index
+            positions = tick.positions
+            for sid in positions:
+                last_read[sid] = index
+            for sid in ids:
+                last_read.setdefault(sid, index)
+            # the rotation moves past the batch's servos the tick read or tried (all, where it
+            # had room); one that missed is a suspect, read every tick until it answers
+            missed = self.loop.missed_in_a_row
+            start = (start + sum(1 for sid in batch if sid in positions or missed(sid))) % n
+            self.suspects = {sid for sid in wanted.union(batch) if missed(sid)}
+            alerted = self._check_alarms(positions)
             if alerted is not None:
                 try:
                     await self._name_hardware_error(alerted)
