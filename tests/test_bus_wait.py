@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from hexa.bus import Bus
+from hexa.bus.timing import Timing
 from hexa.bus.wait import WAIT_MODES, ReplyWait, check_mode
 from hexa.config.models import HexaConfig
 from hexa.emulator import ServoChain
@@ -39,7 +40,9 @@ def serial_cls(request: pytest.FixtureRequest) -> type[SerialTransport]:
 async def _session(link: str, cls: type[SerialTransport], mode: str) -> list[object]:
     """A fixed series of transactions; what each returned."""
     out: list[object] = []
-    async with Bus(cls(link), wait=mode) as bus:
+    # a wide reply margin: the emulator's thread shares this process's GIL, which a spinning
+    # wait holds for up to the interpreter's switch interval (5 ms) on a loaded machine
+    async with Bus(cls(link), wait=mode, timing=Timing(margin_s=0.05)) as bus:
         assert bus.wait_mode == mode
         await bus.write(BROADCAST_ID, "RETURN_DELAY_TIME", 0)
         for sid in IDS:

@@ -44,12 +44,12 @@ def _spin_request(fd: int, request: bytes) -> bytes:
             return reply
 
 
-class _AsyncPort:
+class AsyncPort:
     """The least an asyncio master can do: a reader callback on the port's descriptor
     resolves one future per wait (with a timer for its timeout); no bus, no parser."""
 
     def __init__(self, port: str, baudrate: int) -> None:
-        self.fd = _open_raw(port, baudrate)
+        self.fd = open_raw(port, baudrate)
         self.loop = asyncio.get_running_loop()
         self.received = bytearray()
         self._waiter: asyncio.Future[None] | None = None
@@ -91,7 +91,7 @@ def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies
     beyond the id, no framework). What it measures is the floor of the port and the servo
     behind it (wire, emulator, pty), not a master worth having: it burns its core."""
     request = encode_instruction(servo_id, Instruction.READ, bytes((PRESENT_POSITION, 2)))
-    fd = _open_raw(port, baudrate)
+    fd = open_raw(port, baudrate)
     out = Latencies()
     clock = time.perf_counter
     try:
@@ -105,10 +105,10 @@ def bare_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies
 
 
 async def bare_async_reads(port: str, servo_id: int, count: int, baudrate: int) -> Latencies:
-    """The same READs from the least an asyncio master can do (:class:`_AsyncPort`). The
+    """The same READs from the least an asyncio master can do (:class:`AsyncPort`). The
     floor for any master that sleeps in the event loop rather than spinning."""
     request = encode_instruction(servo_id, Instruction.READ, bytes((PRESENT_POSITION, 2)))
-    link = _AsyncPort(port, baudrate)
+    link = AsyncPort(port, baudrate)
     out = Latencies()
     clock = time.perf_counter
     try:
@@ -121,7 +121,7 @@ async def bare_async_reads(port: str, servo_id: int, count: int, baudrate: int) 
     return out
 
 
-def _open_raw(port: str, baudrate: int) -> int:
+def open_raw(port: str, baudrate: int) -> int:
     """``port`` opened by pyserial (raw, ``baudrate``), its descriptor non-blocking and ours."""
     try:
         handle = serial.Serial(port, baudrate, timeout=0)
@@ -152,7 +152,7 @@ def bare_steps(
     WRITE written and not waited out (the UART sends the first READ after it), each READ
     answered by spinning on a non-blocking ``os.read``. Return delay as the servos have it
     (the hexa block before it sets 0)."""
-    fd = _open_raw(port, baudrate)
+    fd = open_raw(port, baudrate)
     out = Latencies()
     clock = time.perf_counter
     try:
@@ -172,8 +172,8 @@ def bare_steps(
 async def bare_async_steps(
     port: str, written: list[int], femurs: list[int], count: int, baudrate: int
 ) -> Latencies:
-    """The same steps from the least an asyncio master can do (:class:`_AsyncPort`)."""
-    link = _AsyncPort(port, baudrate)
+    """The same steps from the least an asyncio master can do (:class:`AsyncPort`)."""
+    link = AsyncPort(port, baudrate)
     out = Latencies()
     clock = time.perf_counter
     try:

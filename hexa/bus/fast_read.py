@@ -1,6 +1,6 @@
-"""The READ of one register on the idle bus in one coroutine: what ``read`` → ``read_bytes`` →
-``transact`` → ``_execute`` do for the usual reply (the whole status packet in the first read),
-without their three coroutine frames. Anything else falls back to those, or resumes there."""
+"""The READ on the idle bus in one coroutine: what ``read_bytes`` → ``transact`` → ``_execute`` do
+for the usual reply (the whole status packet in the first read), without their two coroutine
+frames; ``read`` of a register decodes it. Anything else falls back to those, or resumes there."""
 
 from __future__ import annotations
 
@@ -23,17 +23,30 @@ _current_task = asyncio.current_task
 
 
 class FastRead:
-    """Mixed into :class:`hexa.bus.Bus` ahead of the operations: its ``read``."""
+    """Mixed into :class:`hexa.bus.Bus` ahead of the operations: its ``read_bytes`` and
+    ``read``."""
 
     async def read(
         self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None
     ) -> int:
         """The value of ``register`` (decoded little-endian by its size)."""
+        if type(register) is not Register:  # a name: the general path looks it up
+            return await BusOperations.read(self, servo_id, register,  # type: ignore[arg-type]
+                                            raise_on_error=raise_on_error)
+        data = await self.read_bytes(servo_id, register.address, register.size,
+                                     raise_on_error=raise_on_error)
+        return int.from_bytes(data, "little")
+
+    async def read_bytes(
+        self, servo_id: int, address: int, count: int, *, raise_on_error: bool | None = None
+    ) -> bytes:
+        """``count`` bytes of the control table from ``address``.
+
+        Raises :class:`ConfigError` if the servo's Status Return Level is 0 (no READ reply)."""
         bus: Bus = self  # type: ignore[assignment]
         task = bus._task
         if (
-            type(register) is not Register
-            or task is None
+            task is None
             or bus._busy
             or bus._current is not None
             or bus._queue
@@ -42,12 +55,13 @@ class FastRead:
             or bus.echo
             or (bus._late and servo_id in bus._late)
         ):  # the general path (which also raises what it should)
-            return await BusOperations.read(bus, servo_id, register, raise_on_error=raise_on_error)
-        count = register.size
+            return await BusOperations.read_bytes(bus, servo_id, address, count,
+                                                  raise_on_error=raise_on_error)
         codec = bus.codec
-        packet = codec.read(servo_id, register.address, count)
-        if bus.status_return_level(servo_id) < 1:  # read_bytes raises ConfigError
-            return await BusOperations.read(bus, servo_id, register, raise_on_error=raise_on_error)
+        packet = codec.read(servo_id, address, count)
+        if bus.status_return_level(servo_id) < 1:  # the general path raises ConfigError
+            return await BusOperations.read_bytes(bus, servo_id, address, count,
+                                                  raise_on_error=raise_on_error)
         # transact's fast path, then _execute's first attempt (its Transaction made only
         # when something needs it: a fallback to _execute, or a cancellation after the write)
         guard = bus._guard
@@ -114,7 +128,7 @@ class FastRead:
                 bus._wake()
         if code and (bus.raise_on_error if raise_on_error is None else raise_on_error):
             raise_for_error(StatusPacket(servo_id, code, params), codec)
-        return int.from_bytes(params, "little")
+        return params
 
 
 def _on_wire(
