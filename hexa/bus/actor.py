@@ -101,6 +101,9 @@ class Bus(FastRead, BusOperations, TransactionRunner):
         self._transport_closed = False
         self._failure: BaseException | None = None
         self._log_debug = hexa_log.enabled("debug")
+        self._quiet = False
+        self._read_packets: dict[tuple[int, int, int], bytes] = {}
+        """READ requests by (servo id, address, count), encoded once (the fast path's)."""
 
     # -- configuration --------------------------------------------------------------------
 

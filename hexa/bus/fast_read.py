@@ -58,7 +58,12 @@ class FastRead:
             return await BusOperations.read_bytes(bus, servo_id, address, count,
                                                   raise_on_error=raise_on_error)
         codec = bus.codec
-        packet = codec.read(servo_id, address, count)
+        key = (servo_id, address, count)
+        packet = bus._read_packets.get(key)
+        if packet is None:
+            packet = codec.read(servo_id, address, count)  # checks the id and the range
+            if len(bus._read_packets) < 4096:
+                bus._read_packets[key] = packet
         if bus.status_return_level(servo_id) < 1:  # the general path raises ConfigError
             return await BusOperations.read_bytes(bus, servo_id, address, count,
                                                   raise_on_error=raise_on_error)
@@ -77,7 +82,8 @@ class FastRead:
             timeout = bus.timeout_for(len(packet), servo_id, count)
             # _write_attempt, inline
             transport, parser = bus._transport, bus._parser
-            transport.reset_input()
+            bus._clear_input()
+            bus._quiet = False
             if len(parser):
                 parser.clear()
             transport.write(packet)
@@ -103,6 +109,7 @@ class FastRead:
                 assert status is not None
                 code, params = status.code, status.params
             else:
+                bus._quiet = True
                 rec.bytes_rx += len(data)
                 rec.latency.add(loop.time() - t0)
                 code, params = reply

@@ -142,6 +142,10 @@ class TransactionRunner(abc.ABC):
     """How a reply is waited for (``None``: sleep in the loop)."""
     _log_debug: bool
     """Log retries and servo errors (decided once, when the bus is built)."""
+    _quiet: bool
+    """The line is quiet: the last reply came whole as the usual one and nothing else is due
+    (no late reply), so a request needs no driver flush of the input first
+    (:meth:`_clear_input`)."""
 
     @abc.abstractmethod
     def _reply_window_end(self, start: float, request_len: int, reply_id: int,
@@ -201,6 +205,7 @@ class TransactionRunner(abc.ABC):
                 status = self._whole_reply(txn, data)
                 if status is not None:
                     outcome = _OK
+                    self._quiet = True
                 else:
                     outcome, status = await self._receive(txn, loop, data)
             else:
@@ -315,12 +320,23 @@ class TransactionRunner(abc.ABC):
         if txn.reply_id is None and queued > loop.time():
             await asyncio.sleep(queued - loop.time())  # one reply-less request queued at most
 
+    def _clear_input(self) -> None:
+        """Before a request: discard what was received and not read. On a quiet line nothing
+        can be due, so only the transport's own buffer is dropped (unless it held bytes: then
+        the driver is flushed too); a request that expects a reply makes the line not quiet
+        until its reply comes whole."""
+        transport = self._transport
+        if not self._quiet or self._late or transport.drop_buffered():
+            transport.reset_input()
+
     def _write_attempt(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
         """Write one attempt of ``txn`` and note what its reply phase needs."""
         transport = self._transport  # the guard is for others: this task holds the bus
         packet = txn.packet
         parser = self._parser
-        transport.reset_input()
+        self._clear_input()
+        if txn.reply_id is not None:
+            self._quiet = False
         if len(parser):
             parser.clear()
         transport.write(packet)

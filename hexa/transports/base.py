@@ -58,6 +58,15 @@ class Transport(abc.ABC):
     def reset_input(self) -> None:
         """Discard bytes received and not yet read."""
 
+    def drop_buffered(self) -> bool:
+        """Discard the bytes this transport holds, read from the port and not yet handed to a
+        :meth:`read`, without asking the driver; whether there were any. The bus calls it
+        instead of :meth:`reset_input` when the line is quiet (the last reply came whole and
+        nothing else is due), saving the driver flush. By default it is :meth:`reset_input`
+        (and says there were none)."""
+        self.reset_input()
+        return False
+
     async def __aenter__(self) -> Transport:
         await self.open()
         return self

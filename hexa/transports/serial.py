@@ -315,6 +315,13 @@ class SerialTransport(Transport):
             self._empty_reads = 0
             receiver.data_received(data)
 
+    def drop_buffered(self) -> bool:
+        receiver = self._receiver
+        if receiver is None or not receiver.buffer:
+            return False
+        receiver.buffer = b""
+        return True
+
     def reset_input(self) -> None:
         receiver = self._receiver
         if receiver is None:
