@@ -72,9 +72,10 @@ def test_the_summary_counts_ticks_beside_overruns_and_says_t_con_held(
 def test_a_period_the_ticks_do_not_fit_is_said_early_and_in_the_summary(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # 0.5 ms: a SYNC WRITE of 18 set points alone takes 0.64 ms on the wire
-    code, summary, err = _run([_config(tmp_path, "sim-flat.yaml", t_con_ms=0.5),
-                               "--duration", "1.5"], capsys)
+    # 0.1 ms: a SYNC WRITE of one set point alone takes 0.13 ms on the wire (the watchdog's
+    # liveness READs are spare: they do not overrun a tick, so the writes must)
+    code, summary, err = _run([_config(tmp_path, "sim-flat.yaml", t_con_ms=0.1),
+                               "--duration", "1.1"], capsys)
     assert code == 0
     assert summary["t_con_held"] is False
     assert summary["overruns"] > 0.01 * summary["ticks"] > 0
