@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 from hexa.config.robot import LegDescription, LinkDescription, RobotDescription
 from hexa.errors import KinematicsError
-from hexa.kinematics.leg import LegKinematics, Vec3
+from hexa.kinematics.frame import Vec3
+from hexa.kinematics.leg import LegKinematics
 from hexa.kinematics.two_joint import PitchPitchLeg, YawPitchLeg
 
 AnyLeg = LegKinematics | PitchPitchLeg | YawPitchLeg

@@ -23,10 +23,9 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from hexa.config.robot import JointServo, LegDescription, LinkDescription
+from hexa.config.robot import LegDescription, LinkDescription
 from hexa.errors import KinematicsError
-
-Vec3 = tuple[float, float, float]
+from hexa.kinematics.frame import LegFrame, Vec3, format_point
 
 JOINTS = ("coxa", "femur", "tibia")
 _EPS = 1e-12
@@ -50,10 +49,6 @@ class JointTicks(NamedTuple):
     tibia: float
 
 
-def _fmt(p: Vec3) -> str:
-    return "(" + ", ".join(f"{v:+.4f}" for v in p) + ") m"
-
-
 def knee_down(
     leg: str, links: LinkDescription, u: float, z: float, shown: Vec3, frame: str
 ) -> tuple[float, float]:
@@ -66,7 +61,7 @@ def knee_down(
     lo, hi = abs(l2 - l3), l2 + l3
     if d > hi * (1 + 1e-12) or d < lo * (1 - 1e-12):
         raise KinematicsError(
-            f"leg {leg}: target {_fmt(shown)} ({frame} frame) out of reach: "
+            f"leg {leg}: target {format_point(shown)} ({frame} frame) out of reach: "
             f"{d:.4f} m from the femur axis, reach is {lo:.4f}–{hi:.4f} m"
         )
     cos_t = max(-1.0, min(1.0, (d2 - l2 * l2 - l3 * l3) / (2 * l2 * l3)))
@@ -75,28 +70,19 @@ def knee_down(
     return math.remainder(femur, math.tau), tibia
 
 
-class LegKinematics:
+class LegKinematics(LegFrame):
     """IK/FK of one leg described by ``leg`` with link lengths ``links``.
 
     Methods ending in ``_local`` work in the leg's mount frame; the others in the trunk frame.
     """
 
-    __slots__ = ("_cos", "_fk", "_ik", "_servos", "_sin", "leg", "links", "mount", "name",
-                 "servo_ids")
+    __slots__ = ("_fk", "_ik")
     joints = JOINTS
     kind = "yaw-pitch-pitch"
 
     def __init__(self, leg: LegDescription, links: LinkDescription) -> None:
-        self.leg = leg
-        self.links = links
-        self.name = leg.name
-        self.mount: Vec3 = leg.mount
-        yaw = math.radians(leg.mount_yaw_deg)
-        self._cos = math.cos(yaw)
-        self._sin = math.sin(yaw)
-        coxa, femur, tibia = leg.joint("coxa"), leg.joint("femur"), leg.joint("tibia")
-        self._servos = (coxa, femur, tibia)
-        self.servo_ids = (coxa.id, femur.id, tibia.id)
+        super().__init__(leg, links)
+        coxa, femur, tibia = self._servos
         lo, hi = self.reach
         l2, l3 = links.femur_length, links.tibia_length
         self._ik = (
@@ -118,19 +104,6 @@ class LegKinematics:
         )
         """What :meth:`foot_from_ticks` computes with, in one flat tuple."""
 
-    # -- frames -----------------------------------------------------------------------------
-
-    def to_local(self, p: Vec3) -> Vec3:
-        """A trunk-frame point in this leg's mount frame."""
-        dx, dy, dz = p[0] - self.mount[0], p[1] - self.mount[1], p[2] - self.mount[2]
-        return (self._cos * dx + self._sin * dy, -self._sin * dx + self._cos * dy, dz)
-
-    def to_trunk(self, q: Vec3) -> Vec3:
-        """A mount-frame point in the trunk frame."""
-        x = self._cos * q[0] - self._sin * q[1] + self.mount[0]
-        y = self._sin * q[0] + self._cos * q[1] + self.mount[1]
-        return (x, y, q[2] + self.mount[2])
-
     # -- forward / inverse ------------------------------------------------------------------
 
     @property
@@ -146,10 +119,6 @@ class LegKinematics:
         r = lk.coxa_length + lk.femur_length * math.cos(f) + lk.tibia_length * math.cos(f + t)
         z = lk.femur_length * math.sin(f) + lk.tibia_length * math.sin(f + t)
         return (r * math.cos(c), r * math.sin(c), z)
-
-    def fk(self, angles: Sequence[float]) -> Vec3:
-        """Foot position in the trunk frame for joint angles in radians."""
-        return self.to_trunk(self.fk_local(angles))
 
     def ik_local(self, q: Vec3, *, frame: str = "mount", shown: Vec3 | None = None) -> JointAngles:
         """Joint angles (knee-down) putting the foot at ``q`` in the mount frame.
@@ -169,10 +138,6 @@ class LegKinematics:
 
     # -- ticks ------------------------------------------------------------------------------
 
-    @property
-    def servos(self) -> tuple[JointServo, JointServo, JointServo]:
-        return self._servos
-
     def to_ticks(self, angles: Sequence[float]) -> JointTicks:
         """Unrounded tick positions for joint angles (per-servo offset and direction)."""
         c, f, t = (s.tick(a) for s, a in zip(self.servos, angles, strict=True))
@@ -182,17 +147,6 @@ class LegKinematics:
         """Joint angles in radians for tick positions."""
         c, f, t = (s.angle(k) for s, k in zip(self.servos, ticks, strict=True))
         return JointAngles(c, f, t)
-
-    def check_limits(self, ticks: Sequence[float], target: Vec3) -> None:
-        """Raise KinematicsError if any tick lies outside its servo's [min_tick, max_tick]."""
-        for joint, servo, tick in zip(JOINTS, self.servos, ticks, strict=True):
-            if tick < servo.min_tick - 1e-9 or tick > servo.max_tick + 1e-9:
-                bound = "min_tick" if tick < servo.min_tick else "max_tick"
-                value = servo.min_tick if bound == "min_tick" else servo.max_tick
-                raise KinematicsError(
-                    f"leg {self.name}: target {_fmt(target)} (trunk frame) needs {joint} "
-                    f"(servo {servo.id}) at tick {tick:.1f}, beyond its {bound} {value}"
-                )
 
     def set_points(self, p: Vec3) -> tuple[int, int, int]:
         """Rounded, limit-checked set points (coxa, femur, tibia ticks) for a trunk-frame foot.
