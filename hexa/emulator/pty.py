@@ -13,18 +13,13 @@ is a symlink to the slave device.
 
 from __future__ import annotations
 
-import contextlib
-import errno
 import math
 import os
 import select
-import threading
 import time
-import tty
-from types import TracebackType
 
 from hexa.emulator.chain import Line
-from hexa.errors import TransportError
+from hexa.emulator.pty_device import PtyDevice
 
 _SPIN_S = 0.00015
 """Sleep until this long before a reply is due, then spin: ``time.sleep`` wakes up to about
@@ -64,72 +59,20 @@ class WireLine:
         return due
 
 
-class PtyEmulator:
+class PtyEmulator(PtyDevice):
     """``chain`` behind a pty whose slave is reachable at ``link_path``.
 
     ``lock`` is held while the chain handles a request: take it to inspect or change servo
     state from another thread.
     """
 
+    thread_name = "hexa-pty-emulator"
+
     def __init__(self, chain: Line, link_path: str, *, wire_timing: bool = True) -> None:
+        super().__init__(link_path)
         self.chain = chain
-        self.link_path = link_path
         self.wire_timing = wire_timing
-        self.lock = threading.Lock()
-        self.device: str | None = None
-        """The slave device (``/dev/pts/N``) while serving."""
-        self._master = self._slave = -1
-        self._wake_r = self._wake_w = -1
-        self._thread: threading.Thread | None = None
-        self._stopping = threading.Event()
         self._line = WireLine(chain.byte_time_s)
-
-    def start(self) -> None:
-        """Open the pty, make the link, start serving. Raises :class:`TransportError` naming
-        the link path when it cannot be created (exists as a regular file, missing directory)."""
-        if self._thread is not None:
-            return
-        master, slave = os.openpty()
-        tty.setraw(slave)
-        os.set_blocking(master, False)
-        device = os.ttyname(slave)
-        try:
-            _make_link(device, self.link_path)
-        except OSError as exc:
-            os.close(master)
-            os.close(slave)
-            message = f"cannot create link: {exc.strerror}"
-            raise TransportError(message, port=self.link_path) from None
-        self._master, self._slave, self.device = master, slave, device
-        self._wake_r, self._wake_w = os.pipe()
-        self._stopping.clear()
-        self._thread = threading.Thread(target=self._serve, name="hexa-pty-emulator", daemon=True)
-        self._thread.start()
-
-    def stop(self) -> None:
-        """Stop serving, close the pty and remove the link; idempotent."""
-        if self._thread is None:
-            return
-        self._stopping.set()
-        os.write(self._wake_w, b"\0")
-        self._thread.join()
-        self._thread = None
-        for fd in (self._master, self._slave, self._wake_r, self._wake_w):
-            os.close(fd)
-        self._master = self._slave = self._wake_r = self._wake_w = -1
-        with contextlib.suppress(OSError):
-            if os.path.islink(self.link_path) and os.readlink(self.link_path) == self.device:
-                os.unlink(self.link_path)
-        self.device = None
-
-    def __enter__(self) -> PtyEmulator:
-        self.start()
-        return self
-
-    def __exit__(
-        self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.stop()
 
     def _serve(self) -> None:
         poller = select.poll()
@@ -174,11 +117,6 @@ class PtyEmulator:
                 _sleep_until(line.reply(end, reply.delay_s, len(reply.data)))
                 self._send(reply.data)
 
-    def _send(self, data: bytes) -> None:
-        # OSError (full buffer included): nobody drains the line; the bytes are lost
-        with contextlib.suppress(OSError):
-            os.write(self._master, data)
-
 
 def _frames(data: bytes) -> list[bytes]:
     """``data`` cut after each whole instruction packet it starts with (header, id, length),
@@ -200,14 +138,3 @@ def _sleep_until(target: float) -> None:
     while (remaining := target - time.perf_counter()) > 0:
         if remaining > _SPIN_S:
             time.sleep(remaining - _SPIN_S)
-
-
-def _make_link(device: str, link_path: str) -> None:
-    """Point ``link_path`` at ``device``, replacing a stale symlink but never a real file."""
-    if os.path.lexists(link_path) and not os.path.islink(link_path):
-        raise FileExistsError(errno.EEXIST, "exists and is not a symlink")
-    tmp = f"{link_path}.{os.getpid()}.tmp"
-    with contextlib.suppress(FileNotFoundError):
-        os.unlink(tmp)
-    os.symlink(device, tmp)
-    os.replace(tmp, link_path)

@@ -13,15 +13,12 @@ the units of UNIT_SEL applied). The orientation and rates it reports are set fro
 
 from __future__ import annotations
 
-import contextlib
 import math
 import os
 import select
 import struct
-import threading
-import tty
-from types import TracebackType
 
+from hexa.emulator.pty_device import PtyDevice
 from hexa.imu.bno055 import (
     ACC_DATA,
     ACK,
@@ -130,33 +127,19 @@ class Bno055Registers:
         return 4 + buffer[3] if buffer[1] == WRITE else 4
 
 
-class Bno055Pty(Bno055Registers):
+class Bno055Pty(Bno055Registers, PtyDevice):
     """The emulated chip behind a pty; :attr:`device` is the slave to open (115200 8N1)."""
 
+    thread_name = "hexa-bno055"
+
     def __init__(self) -> None:
-        super().__init__()
-        self.device: str | None = None
-        self.lock = threading.Lock()
-        self._master = self._slave = -1
-        self._wake_r = self._wake_w = -1
-        self._thread: threading.Thread | None = None
-        self._stopping = threading.Event()
+        Bno055Registers.__init__(self)
+        PtyDevice.__init__(self)
 
     def set_pose(self, roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0,
                  gyro: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         with self.lock:
             super().set_pose(roll, pitch, yaw, gyro)
-
-    def start(self) -> None:
-        if self._thread is not None:
-            return
-        master, slave = os.openpty()
-        tty.setraw(slave)
-        self._master, self._slave, self.device = master, slave, os.ttyname(slave)
-        self._wake_r, self._wake_w = os.pipe()
-        self._stopping.clear()
-        self._thread = threading.Thread(target=self._serve, name="hexa-bno055", daemon=True)
-        self._thread.start()
 
     def _serve(self) -> None:
         buffer = b""
@@ -166,6 +149,8 @@ class Bno055Pty(Bno055Registers):
                 return
             try:
                 buffer += os.read(self._master, 4096)
+            except BlockingIOError:
+                continue
             except OSError:
                 return
             while True:
@@ -177,24 +162,4 @@ class Bno055Pty(Bno055Registers):
                     continue
                 with self.lock:
                     reply = self.handle(request)
-                os.write(self._master, reply)
-
-    def stop(self) -> None:
-        if self._thread is None:
-            return
-        self._stopping.set()
-        os.write(self._wake_w, b"\0")
-        self._thread.join()
-        self._thread = None
-        for fd in (self._master, self._slave, self._wake_r, self._wake_w):
-            with contextlib.suppress(OSError):
-                os.close(fd)
-        self.device = None
-
-    def __enter__(self) -> Bno055Pty:
-        self.start()
-        return self
-
-    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
-        self.stop()
+                self._send(reply)
