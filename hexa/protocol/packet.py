@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from hexa.protocol.errors import decode_error
+from hexa.protocol.stream import StreamParser
 
 HEADER = b"\xff\xff"
 BROADCAST_ID = 0xFE
@@ -71,7 +72,7 @@ class Packet:
 StatusPacket = Packet
 
 
-class PacketParser:
+class PacketParser(StreamParser):
     """Incremental parser: feed bytes in any chunking, take out whole packets.
 
     After garbage, a corrupted checksum or a truncated packet it drops one byte at a time
@@ -83,36 +84,11 @@ class PacketParser:
     the buffer holds less than one maximal packet.
     """
 
-    __slots__ = ("_buf", "corrupt", "discarded", "max_params")
+    __slots__ = ("max_params",)
 
     def __init__(self, max_params: int = MAX_PARAMS) -> None:
-        self._buf = bytearray()
+        super().__init__()
         self.max_params = max_params
-        self.corrupt = 0
-        """Framed packets whose checksum or length was wrong."""
-        self.discarded = 0
-        """Bytes thrown away while resynchronising."""
-
-    def __len__(self) -> int:
-        return len(self._buf)
-
-    def clear(self) -> None:
-        self.discarded += len(self._buf)
-        self._buf.clear()
-
-    def feed(self, data: bytes | bytearray | memoryview) -> list[Packet]:
-        """Add ``data``; return every packet completed by it, in order."""
-        self._buf += data
-        out: list[Packet] = []
-        while True:
-            pkt = self._next()
-            if pkt is None:
-                return out
-            out.append(pkt)
-
-    def _drop(self, n: int) -> None:
-        del self._buf[:n]
-        self.discarded += n
 
     def _frame_at(self, pos: int) -> int:
         """Length of a complete, checksum-valid packet starting at ``pos``, else 0."""

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from hexa.protocol.crc import crc16
 from hexa.protocol.packet import Packet
+from hexa.protocol.stream import StreamParser
 
 HEADER = b"\xff\xff\xfd\x00"
 STATUS = 0x55
@@ -145,7 +146,7 @@ def _valid_id(servo_id: int) -> bool:
     return servo_id <= MAX_ID or servo_id == BROADCAST_ID
 
 
-class Packet2Parser:
+class Packet2Parser(StreamParser):
     """Incremental Protocol 2.0 parser: feed bytes in any chunking, take out whole packets.
 
     ``status=True`` (the master's side) returns status packets as :class:`Packet` with
@@ -157,37 +158,12 @@ class Packet2Parser:
     holds less than one maximal packet (1024 bytes).
     """
 
-    __slots__ = ("_buf", "corrupt", "discarded", "max_length", "status")
+    __slots__ = ("max_length", "status")
 
     def __init__(self, *, status: bool = True, max_length: int = MAX_LENGTH) -> None:
-        self._buf = bytearray()
+        super().__init__()
         self.status = status
         self.max_length = max_length
-        self.corrupt = 0
-        """Framed packets whose CRC or length was wrong."""
-        self.discarded = 0
-        """Bytes thrown away: noise, corrupt packets, packets of the other kind."""
-
-    def __len__(self) -> int:
-        return len(self._buf)
-
-    def clear(self) -> None:
-        self.discarded += len(self._buf)
-        self._buf.clear()
-
-    def feed(self, data: bytes | bytearray | memoryview) -> list[Packet]:
-        """Add ``data``; return every packet completed by it, in order."""
-        self._buf += data
-        out: list[Packet] = []
-        while True:
-            pkt = self._next()
-            if pkt is None:
-                return out
-            out.append(pkt)
-
-    def _drop(self, n: int) -> None:
-        del self._buf[:n]
-        self.discarded += n
 
     def _plausible(self, pos: int) -> int:
         """The total length of the packet whose header is at ``pos`` if its reserved byte, id
