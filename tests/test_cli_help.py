@@ -44,6 +44,16 @@ def test_every_command_help_is_plain_text_with_its_example() -> None:
         assert f"example: {EXAMPLES[name]}" in text, name
 
 
+def test_every_example_line_is_a_command_the_parser_takes() -> None:
+    import shlex
+
+    parser = build_parser()
+    for name, example in EXAMPLES.items():
+        words = shlex.split(example)[1:]
+        args = parser.parse_args(words)  # argparse exits 2 on an example it does not take
+        assert args.command == name, example
+
+
 def test_progress_line_shows_on_a_terminal_only() -> None:
     import io
 

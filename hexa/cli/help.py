@@ -18,7 +18,7 @@ EXAMPLES = {
     "run": "hexa run config/sim-flat.yaml --telemetry run.mcap",
     "emulate": "hexa emulate --link /tmp/hexa-bus --ids 1-18",
     "scan": "hexa scan --port /dev/ttyUSB0 --ids 1-20",
-    "servo": "hexa servo --port /dev/ttyUSB0 read 1 PRESENT_POSITION",
+    "servo": "hexa servo info --port /dev/ttyUSB0 --id 1",
     "calibrate": "hexa calibrate config/sim-flat.yaml --out calibration.yaml",
     "teleop": "hexa teleop config/sim-flat.yaml",
     "telemetry": "hexa telemetry run.mcap",

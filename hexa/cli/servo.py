@@ -1,5 +1,6 @@
-"""``hexa servo``: bring up and recover one servo: ``info`` (its control table by name),
-``set-id``, ``set-baud``, ``reboot``.
+"""``hexa servo``: bring up and recover one servo (info, set-id, set-baud, reboot).
+
+``info`` prints its control table by name; ``set-id``, ``set-baud`` and ``reboot`` change it.
 
 Every subcommand finds the servo first (``--protocol auto`` tries Protocol 1.0, then 2.0, at
 ``--baud``), reads its model number and takes the model's control table from the servo models
