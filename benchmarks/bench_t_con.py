@@ -53,13 +53,14 @@ def one_round(config: str, duration: float, fifo: bool) -> dict[str, object]:
                 emulator.wait()
             if emulator.stdout is not None:
                 emulator.stdout.close()
-    if run.returncode != 0 or not run.stdout.strip():
+    if not run.stdout.strip():  # no summary at all (a usage or config error)
         raise SystemExit(f"hexa run failed: {run.stderr.strip().splitlines()[-1:]}")
-    s = json.loads(run.stdout.strip().splitlines()[-1])
+    s = json.loads(run.stdout.strip().splitlines()[-1])  # a fault still has its summary
     ticks = s["ticks"] or 1
     return {"t_con_ms": s["t_con_ms"], "ticks": s["ticks"], "overruns": s["overruns"],
             "overrun_share": round(s["overruns"] / ticks, 4), "t_con_held": s["t_con_held"],
-            "timeouts": s["bus"]["timeouts"], "reason": s["reason"], "emulator": scheduling,
+            "timeouts": s["bus"]["timeouts"], "reason": s["reason"], "message": s["message"],
+            "emulator": scheduling,
             "loadavg_1m_before": round(load0, 2), "loadavg_1m_after": round(load1, 2)}
 
 

@@ -102,8 +102,9 @@ class Bus(FastRead, BusOperations, TransactionRunner):
         self._failure: BaseException | None = None
         self._log_debug = hexa_log.enabled("debug")
         self._quiet = False
-        self._read_packets: dict[tuple[int, int, int], bytes] = {}
-        """READ requests by (servo id, address, count), encoded once (the fast path's)."""
+        self._read_plans: dict[tuple[int, int, int], tuple[bytes, float]] = {}
+        """The fast path's READ requests and their reply timeouts by (servo id, address,
+        count), made once; forgotten when a setting they depend on changes."""
 
     # -- configuration --------------------------------------------------------------------
 
@@ -129,6 +130,7 @@ class Bus(FastRead, BusOperations, TransactionRunner):
     def timing(self, value: Timing) -> None:
         self._timing = value
         self._timeouts.clear()
+        self._read_plans.clear()
 
     def return_delay(self, servo_id: int) -> float:
         """Seconds ``servo_id`` waits before answering (its Return Delay Time)."""
@@ -137,6 +139,7 @@ class Bus(FastRead, BusOperations, TransactionRunner):
     def set_return_delay(self, servo_id: int, seconds: float) -> None:
         """Set one servo's return delay; ``BROADCAST_ID`` sets it for all (clears overrides)."""
         self.settings.set_return_delay(servo_id, seconds)
+        self._read_plans.clear()
 
     def status_return_level(self, servo_id: int) -> int:
         """The Status Return Level the bus assumes for ``servo_id`` (0, 1 or 2)."""
@@ -145,12 +148,15 @@ class Bus(FastRead, BusOperations, TransactionRunner):
     def set_status_return_level(self, servo_id: int, level: int) -> None:
         """Set one servo's Status Return Level; ``BROADCAST_ID`` sets it for all."""
         self.settings.set_status_return_level(servo_id, level)
+        self._read_plans.clear()
 
     def _forget(self, servo_id: int) -> None:
         self.settings.forget(servo_id)
+        self._read_plans.clear()
 
     def _rename(self, old_id: int, new_id: int) -> None:
         self.settings.rename(old_id, new_id)
+        self._read_plans.clear()
 
     def last_error(self, servo_id: int) -> int:
         """The error byte of the last status packet from ``servo_id`` (0 if none yet)."""

@@ -59,14 +59,16 @@ class FastRead:
                                                   raise_on_error=raise_on_error)
         codec = bus.codec
         key = (servo_id, address, count)
-        packet = bus._read_packets.get(key)
-        if packet is None:
+        plan = bus._read_plans.get(key)
+        if plan is None:  # the request and its reply timeout, kept until a setting changes
             packet = codec.read(servo_id, address, count)  # checks the id and the range
-            if len(bus._read_packets) < 4096:
-                bus._read_packets[key] = packet
-        if bus.status_return_level(servo_id) < 1:  # the general path raises ConfigError
-            return await BusOperations.read_bytes(bus, servo_id, address, count,
-                                                  raise_on_error=raise_on_error)
+            if bus.status_return_level(servo_id) < 1:  # the general path raises ConfigError
+                return await BusOperations.read_bytes(bus, servo_id, address, count,
+                                                      raise_on_error=raise_on_error)
+            plan = (packet, bus.timeout_for(len(packet), servo_id, count))
+            if len(bus._read_plans) < 4096:
+                bus._read_plans[key] = plan
+        packet, timeout = plan
         # transact's fast path, then _execute's first attempt (its Transaction made only
         # when something needs it: a fallback to _execute, or a cancellation after the write)
         guard = bus._guard
@@ -79,13 +81,13 @@ class FastRead:
             rec = bus._rec
             rec.transactions += 1
             t0 = loop.time()
-            timeout = bus.timeout_for(len(packet), servo_id, count)
-            # _write_attempt, inline
+            # _write_attempt, inline (on a quiet line the parser is empty: _clear_input)
             transport, parser = bus._transport, bus._parser
-            bus._clear_input()
+            if not bus._quiet or bus._late or transport.drop_buffered():
+                transport.reset_input()
+                if len(parser):
+                    parser.clear()
             bus._quiet = False
-            if len(parser):
-                parser.clear()
             transport.write(packet)
             start = loop.time()
             queued = bus._queued_until
