@@ -1,12 +1,16 @@
-"""The realtime loop's selector: epoll for readiness, select(2) for a finite wait."""
+"""The realtime loop's selector: epoll for readiness, select(2) for a finite wait; its thread's
+timer slack."""
 
 from __future__ import annotations
 
 import asyncio
 import os
 import selectors
+from pathlib import Path
 
-from hexa.runtime.realtime import RealtimeSelector, run_realtime
+import pytest
+
+from hexa.runtime.realtime import TIMER_SLACK_NS, RealtimeSelector, run_realtime
 
 
 def test_events_come_back_for_a_finite_zero_and_endless_wait() -> None:
@@ -50,3 +54,12 @@ def test_the_loop_fires_sub_millisecond_timers_in_order_and_wakes_on_a_descripto
         return order
 
     assert run_realtime(main()) == ["100us", "300us"]
+
+
+@pytest.mark.skipif(not Path("/proc/self/timerslack_ns").exists(),
+                    reason="Linux timer slack")
+def test_the_realtime_loop_runs_with_a_tight_timer_slack() -> None:
+    async def slack() -> int:
+        return int(Path("/proc/self/timerslack_ns").read_text())
+
+    assert run_realtime(slack()) == TIMER_SLACK_NS == 1000

@@ -2,19 +2,39 @@
 
 asyncio's default epoll selector rounds every timeout up to a whole millisecond, which
 stretches the bus's sub-ms waits (a SYNC WRITE's wire time) to 1 ms and more;
-:class:`RealtimeSelector` waits finite timeouts in ``select(2)``. :func:`hexa.run` and
+:class:`RealtimeSelector` waits finite timeouts in ``select(2)``. On Linux the thread running
+the loop also asks for a timer slack of 1 µs (``prctl(PR_SET_TIMERSLACK)``; the default 50 µs
+lets every timed wake-up — the control tick's — come up to 50 µs late). :func:`hexa.run` and
 ``hexa run --port`` run on :func:`realtime_loop`, as do the benchmarks of a real port.
 """
 
 from __future__ import annotations
 
 import asyncio
+import contextlib
+import ctypes
 import select
 import selectors
+import sys
 from collections.abc import Awaitable
 from typing import TypeVar
 
 T = TypeVar("T")
+
+PR_SET_TIMERSLACK = 29
+TIMER_SLACK_NS = 1000
+"""The timer slack the loop's thread asks for [ns]."""
+
+
+def tighten_timer_slack(nanoseconds: int = TIMER_SLACK_NS) -> bool:
+    """Ask Linux for ``nanoseconds`` of timer slack on the calling thread (how late the kernel
+    may fire its timers to batch wake-ups); whether it took. Elsewhere, or refused: ``False``."""
+    if not sys.platform.startswith("linux"):
+        return False
+    with contextlib.suppress(OSError, AttributeError):
+        libc = ctypes.CDLL(None, use_errno=True)
+        return int(libc.prctl(PR_SET_TIMERSLACK, ctypes.c_ulong(nanoseconds), 0, 0, 0)) == 0
+    return False
 
 
 _Epoll: type[selectors.BaseSelector] = getattr(selectors, "EpollSelector",
@@ -48,6 +68,7 @@ def realtime_loop() -> asyncio.AbstractEventLoop:
     pyserial-asyncio polls the port on the loop's timers) it is the platform's own loop."""
     if not hasattr(selectors, "EpollSelector"):
         return asyncio.new_event_loop()
+    tighten_timer_slack()
     return asyncio.SelectorEventLoop(RealtimeSelector())
 
 
