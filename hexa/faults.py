@@ -19,10 +19,22 @@ from hexa.protocol.errors import ErrorFlag
 
 @dataclass(frozen=True, slots=True)
 class TimedFault:
-    """A fault that starts at ``at_s`` seconds into the run for servo ``id``."""
+    """A fault that starts at ``at_s`` seconds into the run for servo ``id`` and lasts
+    ``for_s`` seconds (``None``: to the end of the run)."""
 
     id: int
     at_s: float
+    for_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.for_s is not None and self.for_s <= 0:
+            raise ConfigError(f"must be positive, got {self.for_s}", field="faults.for_s")
+
+    def active(self, elapsed: float) -> bool:
+        """Whether the fault holds ``elapsed`` seconds into the run."""
+        if elapsed < self.at_s:
+            return False
+        return self.for_s is None or elapsed < self.at_s + self.for_s
 
 
 @dataclass(frozen=True, slots=True)
@@ -56,7 +68,8 @@ class FaultSpec:
     def parse(cls, text: str) -> FaultSpec:
         """Parse the command-line form ``corrupt=0.02,drop=0.01,delay=1,silence=5@3.0``.
 
-        ``silence``, ``overload`` and ``overheat`` take ``ID@SECONDS`` and may repeat.
+        ``silence``, ``overload`` and ``overheat`` take ``ID@SECONDS`` (or ``ID@SECONDS+FOR``:
+        lasting ``FOR`` seconds) and may repeat.
         """
         rates: dict[str, float] = {}
         timed: dict[str, list[TimedFault]] = {"silence": [], "overload": [], "overheat": []}
@@ -70,7 +83,10 @@ class FaultSpec:
                     rates[keys[name]] = float(value)
                 elif name in timed:
                     sid, at, when = value.partition("@")
-                    timed[name].append(TimedFault(int(sid), float(when) if at else 0.0))
+                    start, plus, length = when.partition("+")
+                    timed[name].append(TimedFault(
+                        int(sid), float(start) if at else 0.0,
+                        float(length) if plus else None))
                 else:
                     known = ", ".join([*keys, *timed])
                     raise ConfigError(f"unknown fault {name!r} (known: {known})", field="--faults")
@@ -92,9 +108,12 @@ class FaultSpec:
         def timed(name: str) -> tuple[TimedFault, ...]:
             out = []
             for entry in get(name, ()) or ():
-                sid = entry["id"] if isinstance(entry, Mapping) else entry.id
-                at = entry["at_s"] if isinstance(entry, Mapping) else entry.at_s
-                out.append(TimedFault(int(sid), float(at)))
+                if isinstance(entry, Mapping):
+                    sid, at, length = entry["id"], entry["at_s"], entry.get("for_s")
+                else:
+                    sid, at, length = entry.id, entry.at_s, getattr(entry, "for_s", None)
+                out.append(TimedFault(int(sid), float(at),
+                                      None if length is None else float(length)))
             return tuple(out)
 
         return cls(
@@ -132,7 +151,9 @@ class FaultInjector:
         self._rng = random.Random(self.seed)
 
     def _started(self, faults: tuple[TimedFault, ...], servo_id: int, now: float) -> bool:
-        return any(f.id == servo_id and now - self.t0 >= f.at_s for f in faults)
+        """Whether one of ``faults`` holds for ``servo_id`` at ``now`` (within its window)."""
+        elapsed = now - self.t0
+        return any(f.id == servo_id and f.active(elapsed) for f in faults)
 
     def silent(self, servo_id: int, now: float) -> bool:
         return self._started(self.spec.silence, servo_id, now)

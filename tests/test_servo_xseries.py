@@ -117,3 +117,27 @@ def test_a_persistent_overload_is_flagged_after_a_second() -> None:
     shaft.load = 0.0  # the load goes: the output comes off its limit, the count restarts
     shaft.run(1.5)
     assert not shaft.bank.overloaded()[0] and shaft.bank.saturated_s[0] == 0.0
+
+
+def test_the_free_shaft_predicts_the_x_series_law_it_models() -> None:
+    """What the predictive detector expects of an XL430 femur (hexa.servo.free_shaft) is this
+    law on a free link: a set point staircase at 1 tick/ms leaves both 90-odd ticks behind
+    (the D gain's damping), within a tick of each other."""
+    from hexa.config.sim import ServoModelConfig
+    from hexa.servo.free_shaft import FreeShaft, XFreeShaft, free_shaft
+
+    base = ServoModelConfig(coulomb_friction=0.0, viscous_friction=0.0, supply_voltage=12.0)
+    params = base.model_copy(update={"nominal_load_inertia": INERTIA - base.armature})
+    free = free_shaft(XL430_W250, XL430_W250.center_tick, params, dt=DT)
+    assert isinstance(free, XFreeShaft)
+    assert isinstance(free_shaft(None, 512), FreeShaft)
+    shaft = Shaft()
+    goal, lags = float(XL430_W250.center_tick), []
+    for k in range(1, 151):
+        goal += 4.0
+        shaft.set(GOAL_POSITION=round(goal))
+        free.command(round(goal), (k - 1) * 0.004)
+        shaft.run(0.004)
+        assert free.position_at(k * 0.004) == pytest.approx(shaft.position, abs=1.0)
+        lags.append(goal - shaft.position)
+    assert 80 < float(np.median(lags[50:])) < 100

@@ -26,6 +26,7 @@ from hexa.cli.common import (
 from hexa.emulator.chain import BAUD_TOLERANCE, Line, ServoChain
 from hexa.emulator.chain2 import Protocol2Chain
 from hexa.emulator.faults import cli_faults
+from hexa.emulator.faults2 import cli_faults2
 from hexa.emulator.pty import PtyEmulator
 from hexa.errors import ConfigError
 from hexa.servo.model import ServoModel
@@ -59,7 +60,8 @@ def register(subparsers: Any) -> None:
                              "backend.sim sections; ids come from the robot) in real time")
     parser.add_argument("--faults", metavar="SPEC",
                         help='inject faults, e.g. "corrupt=0.02,drop=0.01,silence=5@3.0" '
-                             "(ID@SECONDS from start; docs/reliability.md)")
+                             "(ID@SECONDS from start, ID@SECONDS+FOR for FOR seconds; "
+                             "docs/reliability.md)")
     parser.add_argument("--seed", type=int, default=0, help="seed of --faults (default 0)")
     add_live_arguments(parser)
     parser.set_defaults(func=run)
@@ -90,12 +92,13 @@ def build_protocol2_chain(args: argparse.Namespace, model: ServoModel) -> Protoc
     if not any(abs(b - baud) <= BAUD_TOLERANCE * baud for b in model.baud_rates.values()):
         rates = ", ".join(str(b) for b in sorted(model.baud_rates.values()))
         raise ConfigError(f"{baud} is not a {model.title} rate ({rates})", field="--baud")
-    if getattr(args, "faults", None) is not None:
-        raise ConfigError("fault injection speaks Protocol 1.0 only", field="--faults")
     if getattr(args, "world", None):
         raise ConfigError("--world serves the robot of its config; drop --model",
                           field="--model")
-    return Protocol2Chain.of_model(model, [i for i in ids if i <= 252], baud)
+    chain = Protocol2Chain.of_model(model, [i for i in ids if i <= 252], baud)
+    if getattr(args, "faults", None) is not None:
+        cli_faults2(chain, args.faults, args.seed)
+    return chain
 
 
 def build_chain(args: argparse.Namespace) -> ServoChain:
@@ -125,9 +128,10 @@ def run(args: argparse.Namespace) -> int:
             twin = RealtimeTwin.from_config(args.world, ax_baud_rate(args.baud))
         ax_chain = twin.chain if twin is not None else build_chain(args)
         if getattr(args, "faults", None) is not None:
-            if not isinstance(ax_chain, ServoChain):
-                raise ConfigError("fault injection speaks Protocol 1.0 only", field="--faults")
-            cli_faults(ax_chain, args.faults, args.seed)
+            if isinstance(ax_chain, ServoChain):
+                cli_faults(ax_chain, args.faults, args.seed)
+            else:
+                cli_faults2(ax_chain, args.faults, args.seed)
         title = ax_chain.servos[0].table.name if isinstance(ax_chain, ServoChain) else (
             twin.twin.world.servo_model.title if twin is not None else "AX-12A")
         chain = ax_chain

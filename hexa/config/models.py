@@ -221,6 +221,11 @@ class CalibrationConfig(_Section):
 class TimedFaultConfig(_Section):
     id: int = Field(ge=0, le=253, description="servo id")
     at_s: float = Field(0.0, ge=0, description="from this time into the run [s]")
+    for_s: float | None = Field(
+        None, gt=0, description="for this long [s] (none: to the end of the run); an "
+        "overload or overheat of a Protocol 2.0 servo latches at at_s, again if rebooted "
+        "within for_s",
+    )
 
 
 class FaultsConfig(_Section):
@@ -230,20 +235,20 @@ class FaultsConfig(_Section):
     drop_rate: float = Field(0.0, ge=0, le=1, description="share of replies lost")
     delay_ms: float = Field(0.0, ge=0, le=1000, description="extra delay of every reply [ms]")
     silence: list[TimedFaultConfig] = Field(
-        default_factory=list, description="servos that stop answering: [{id, at_s}]"
+        default_factory=list, description="servos that stop answering: [{id, at_s, for_s}]"
     )
     overload: list[TimedFaultConfig] = Field(
-        default_factory=list, description="servos reporting overload: [{id, at_s}]"
+        default_factory=list, description="servos reporting overload: [{id, at_s, for_s}]"
     )
     overheat: list[TimedFaultConfig] = Field(
-        default_factory=list, description="servos reporting overheating: [{id, at_s}]"
+        default_factory=list, description="servos reporting overheating: [{id, at_s, for_s}]"
     )
 
     def to_spec(self) -> FaultSpec:
         """The :class:`hexa.faults.FaultSpec` the emulator and twin apply."""
 
         def timed(items: list[TimedFaultConfig]) -> tuple[TimedFault, ...]:
-            return tuple(TimedFault(f.id, f.at_s) for f in items)
+            return tuple(TimedFault(f.id, f.at_s, f.for_s) for f in items)
 
         return FaultSpec(
             corrupt_rate=self.corrupt_rate, drop_rate=self.drop_rate, delay_ms=self.delay_ms,

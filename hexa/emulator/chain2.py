@@ -16,6 +16,7 @@ cut short before its block, as the line would.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING
 
 from hexa.emulator.chain import BAUD_TOLERANCE, BITS_PER_BYTE, Reply
 from hexa.emulator.framing import INTER_BYTE_TIMEOUT_S
@@ -24,6 +25,9 @@ from hexa.protocol import packet2 as p2
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import Packet
 from hexa.servo.model import ServoModel
+
+if TYPE_CHECKING:
+    from hexa.emulator.faults2 import Protocol2Faults
 
 _READS = (Instruction.SYNC_READ, Instruction.FAST_SYNC_READ, Instruction.BULK_READ,
           Instruction.FAST_BULK_READ)
@@ -41,8 +45,8 @@ class Protocol2Chain:
         self._byte_time_s = BITS_PER_BYTE / baudrate
         self.parser = p2.Packet2Parser(status=False)
         self._last: float | None = None
-        self.faults: None = None
-        """No fault injection on Protocol 2.0 lines (the fault injectors speak 1.0)."""
+        self.faults: Protocol2Faults | None = None
+        """Fault injection (:mod:`hexa.emulator.faults2`), none by default."""
 
     @classmethod
     def of_model(
@@ -104,10 +108,13 @@ class Protocol2Chain:
             parser.clear()
         self._last = now
         replies: list[Reply] = []
+        faults = self.faults
         for frame in parser.feed(data):
             listening = [s for s in self._servos if self.listening(s)]
             for servo in listening:
                 servo.refresh(now)
+            if faults is not None:
+                faults.update(now)
             if frame.servo_id == p2.BROADCAST_ID:
                 replies += self._broadcast(frame, listening, now)
             else:
@@ -116,6 +123,9 @@ class Protocol2Chain:
                         reply = self._unicast(servo, frame, now)
                         if reply is not None:
                             replies.append(reply)
+        if faults is not None and replies:
+            kept = [faults.on_reply(reply, now) for reply in replies]
+            replies = [reply for reply in kept if reply is not None]
         return replies
 
     def _unicast(self, servo: XSeriesServo, frame: Packet, now: float) -> Reply | None:
@@ -152,7 +162,7 @@ class Protocol2Chain:
         elif code == Instruction.BULK_WRITE:
             self._bulk_write(params, listening, now)
         elif code in _READS:
-            return self._group_read(code, params, listening)
+            return self._group_read(code, params, listening, now)
         elif code in (Instruction.WRITE, Instruction.REG_WRITE):
             for servo in listening:
                 servo.write_params(params, now, registered=code == Instruction.REG_WRITE)
@@ -203,7 +213,7 @@ class Protocol2Chain:
             pos += 5 + size
 
     def _group_read(
-        self, code: int, params: bytes, listening: list[XSeriesServo]
+        self, code: int, params: bytes, listening: list[XSeriesServo], now: float
     ) -> list[Reply]:
         """SYNC READ, FAST SYNC READ, BULK READ, FAST BULK READ."""
         reads: list[tuple[int, int, int]] = []
@@ -221,9 +231,11 @@ class Protocol2Chain:
         servos = self._by_id(listening)
         answers: list[tuple[XSeriesServo, int, bytes]] = []
         missing = False
+        faults = self.faults
         for servo_id, address, count in reads:
             servo = servos.get(servo_id)
-            if servo is None or not servo.answers(code):
+            if servo is None or not servo.answers(code) or (
+                    faults is not None and faults.silent(servo_id, now)):
                 missing = True
                 if code in (Instruction.FAST_SYNC_READ, Instruction.FAST_BULK_READ):
                     break

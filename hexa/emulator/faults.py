@@ -3,8 +3,9 @@
 
 Per reply, the injector decides: corrupt a bit, drop it, delay it, or (from a servo's
 ``silence`` time on) never send it. Overload and overheating are raised *on the servo* from
-their ``at_s`` on, through :meth:`EmulatedServo.set_alarm`, so the servo itself reports them in
-every status packet's error byte and its Shutdown mask zeroes Torque Limit, as on the real AX-12A.
+their ``at_s`` on (for ``for_s`` where given: then the bit clears, the load gone), through
+:meth:`EmulatedServo.set_alarm`, so the servo itself reports them in every status packet's error
+byte and its Shutdown mask zeroes Torque Limit, as on the real AX-12A.
 The chain never reads a clock: alarms are raised when a reply passes (or when a time driver
 calls :meth:`ChainFaults.update`, e.g. the twin's ``advance``). Everything is deterministic
 from the injector's seed and the request sequence.
@@ -23,10 +24,12 @@ from hexa.emulator.servo import HARDWARE_ERRORS, EmulatedServo
 from hexa.errors import ConfigError
 from hexa.faults import FaultInjector, FaultSpec
 from hexa.protocol.control_table import AX12A
+from hexa.protocol.errors import ErrorFlag
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import checksum
 
 _TORQUE_LIMIT = AX12A["TORQUE_LIMIT"]
+_KIND_BITS = {"overload": int(ErrorFlag.OVERLOAD), "overheat": int(ErrorFlag.OVERHEATING)}
 _SIDE_EFFECT_FREE = (Instruction.PING, Instruction.READ)
 
 
@@ -59,19 +62,30 @@ class ChainFaults:
         """
         changed: set[int] = set()
         spec = self.injector.spec
+        elapsed = now - self.injector.t0
+        ended: dict[int, int] = {}
         for kind, faults in (("overload", spec.overload), ("overheat", spec.overheat)):
             for fault in faults:
-                if now - self.injector.t0 < fault.at_s:
+                if elapsed < fault.at_s:
                     continue
                 try:
                     servo = self.chain.servo(fault.id)
                 except KeyError:
+                    continue
+                if not fault.active(elapsed):  # its window is over: the load went
+                    ended[fault.id] = ended.get(fault.id, 0) | _KIND_BITS[kind]
                     continue
                 if self._assert_alarm(servo, self.injector.alarm_bits(fault.id, now), now):
                     changed.add(fault.id)
                 if (kind, fault.id) not in self._raised:
                     self._raised.add((kind, fault.id))
                     self.alarms[kind] += 1
+        for sid, bits in ended.items():
+            servo = self.chain.servo(sid)
+            gone = bits & ~self.injector.alarm_bits(sid, now) & servo.error_state()
+            if gone:
+                servo.set_alarm(servo.error_state() & HARDWARE_ERRORS & ~gone)
+                changed.add(sid)
         return changed
 
     def on_reply(

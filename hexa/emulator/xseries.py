@@ -98,6 +98,10 @@ class XSeriesServo:
     def has(self, name: str) -> bool:
         return name in self._regs
 
+    def register(self, name: str) -> Any:
+        """Register ``name`` of the servo's table (``KeyError`` if it has none)."""
+        return self._regs[name]
+
     def get(self, name: str) -> int:
         """The value of register ``name`` (signed where the register is)."""
         reg = self._regs[name]

@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from hexa.errors import ConfigError
 from hexa.kinematics import BodyPose
 from hexa.transports.base import Transport
 from hexa.transports.registry import build_transport, create_transport, split_spec
@@ -23,6 +22,7 @@ SERIAL_TRANSPORTS = frozenset({"serial", "serial-posix", "pyserial-asyncio"})
 if TYPE_CHECKING:
     from hexa.config.models import HexaConfig
     from hexa.emulator.faults import ChainFaults
+    from hexa.emulator.faults2 import Protocol2Faults
     from hexa.plugins import PluginManager
     from hexa.sim.imu import ImuSamples
     from hexa.sim.twin import Twin
@@ -59,7 +59,7 @@ class Backend:
     kind: BackendKind
     transport: Transport
     twin: Twin | None = None
-    faults: ChainFaults | None = None
+    faults: ChainFaults | Protocol2Faults | None = None
     t0: float = 0.0
     """Loop time at which the twin's world clock reads 0 (set when the robot starts)."""
 
@@ -120,17 +120,17 @@ def open_backend(
     if port is None and config.backend.kind == "sim":
         from hexa.emulator.chain import ServoChain
         from hexa.emulator.faults import install_faults
+        from hexa.emulator.faults2 import install_faults2
         from hexa.sim.twin import Twin
 
         twin = Twin(config.robot, config.backend.sim, baudrate=config.bus.baudrate)
-        faults = None
+        faults: ChainFaults | Protocol2Faults | None = None
         spec = config.faults.to_spec()
         if spec.active:
-            if not isinstance(twin.chain, ServoChain):
-                raise ConfigError("fault injection speaks Protocol 1.0 only; the "
-                                  f"{twin.world.servo_model.title} twin has none yet",
-                                  field="faults")
-            faults = install_faults(twin.chain, spec, seed=config.seed)
+            if isinstance(twin.chain, ServoChain):
+                faults = install_faults(twin.chain, spec, seed=config.seed)
+            else:
+                faults = install_faults2(twin.chain, spec, seed=config.seed)
         return Backend("sim", twin.transport(), twin=twin, faults=faults)
     if port is None:
         serial = config.backend.serial

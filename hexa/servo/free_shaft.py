@@ -1,4 +1,4 @@
-"""One AX-12A shaft under its compliance law, commanded by goal positions directly.
+"""One servo shaft under its model's law, commanded by goal positions directly.
 
 :class:`FreeShaft` is the servo law of :mod:`hexa.servo.ax12` with no control-table memory and
 no bus behind it: the goal is set by a call, the shaft integrated against a nominal load
@@ -7,15 +7,22 @@ gravity and no external load — what a servo does swinging free. It is what a c
 predicts a read joint with (``hexa_plugins.detectors``, on hardware as on the twin); the
 standalone emulator's :class:`~hexa.emulator.dynamics.DynamicShaft` integrates the same law
 with the same arithmetic for servos with registers (a test holds the two to the bit).
+:class:`XFreeShaft` is the same for an X-series model (:mod:`hexa.servo.xseries`), and
+:func:`free_shaft` picks the one of a model's law.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from hexa.config.sim import ServoModelConfig
 from hexa.protocol.control_table import AX12A
 from hexa.servo.ax12 import TICKS_PER_RAD, AX12Bank
+from hexa.servo.model import ServoModel
+from hexa.servo.table import Register
+from hexa.servo.xseries import XSeriesBank
 
 _GOAL, _TORQUE_ENABLE = AX12A["GOAL_POSITION"].address, AX12A["TORQUE_ENABLE"].address
 MAX_TICK = 1023.0
@@ -98,3 +105,102 @@ class FreeShaft:
 def _sign(x: float) -> float:
     """``np.sign`` of a float: -1, 0 or 1 (0.0 for either zero)."""
     return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
+
+
+class XFreeShaft:
+    """An X-series servo of ``model`` (its default gains and profile) at ``position``
+    [ticks], torque on and at rest at loop time ``start``: :class:`FreeShaft`'s contract
+    under the profile and PID of :class:`~hexa.servo.xseries.XSeriesBank`, integrated the same
+    way (nominal load inertia, back-EMF damping implicit, gearbox friction, no gravity).
+
+    Under the XL430-W250's default D gain the servo follows a moving set point some 90 ms
+    behind (docs/servos.md): a contact detector that expects the joint at its set point must
+    allow for that lag, one that expects it where this shaft is need not."""
+
+    def __init__(
+        self,
+        position: int,
+        model: ServoModel,
+        params: ServoModelConfig | None = None,
+        *,
+        dt: float = 0.0005,
+        start: float = 0.0,
+    ) -> None:
+        self.params = p = params or ServoModelConfig()
+        self.model = model
+        self.dt = dt
+        self.time = start
+        self.position = float(position)
+        self.velocity = 0.0
+        self.inertia = p.armature + p.nominal_load_inertia
+        self.bank = XSeriesBank(1, dt, model, supply_voltage=p.supply_voltage)
+        table = model.table
+        self._goal = table.GOAL_POSITION
+        self._image = table.defaults()
+        self._put(self._goal, int(position))
+        self._put(table.TORQUE_ENABLE, 1)
+        self.bank.load(0, self._image)
+        self.bank.hold(0, self.position)
+        self._damping = float(self.bank.damping) + p.viscous_friction
+        self._at = np.zeros(1)
+        self._scale = dt * model.ticks_per_rad
+
+    def _put(self, reg: Register, value: int) -> None:
+        raw = reg.encode(value).to_bytes(reg.size, "little")
+        self._image[reg.address : reg.address + reg.size] = raw
+
+    def command(self, goal: int, at: float) -> None:
+        """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
+        self.advance(at)
+        self._put(self._goal, int(goal))
+        self.bank.on_write(0, self._image, self._goal.address, self._goal.size)
+
+    def position_at(self, at: float) -> float:
+        """Where the shaft is at loop time ``at`` [ticks] (integrated up to it)."""
+        self.advance(at)
+        return self.position
+
+    def advance(self, now: float) -> None:
+        """Integrate in whole steps of ``dt`` up to ``now`` (no step for a past instant)."""
+        steps = math.floor((now - self.time) / self.dt + 1e-9)
+        if steps > 0:
+            self._integrate(steps)
+
+    def _integrate(self, steps: int) -> None:
+        bank, dt, inertia = self.bank, self.dt, self.inertia
+        coulomb = self.params.coulomb_friction
+        drive, damping, scale, at = bank.drive_torque, self._damping, self._scale, self._at
+        w, pos = self.velocity, self.position
+        high = float(self.model.max_tick)
+        for k in range(steps):
+            at[0] = pos
+            duty = float(bank.control(at)[0])
+            if duty == 0.0 and w == 0.0 and bank.settled():
+                self.velocity, self.position = w, pos
+                self.time += (steps - k) * dt
+                return
+            tau = drive * duty
+            momentum = inertia * w
+            denominator = inertia + dt * damping
+            free = (momentum + dt * tau) / denominator
+            moved = (momentum + dt * (tau - coulomb * _sign(free))) / denominator
+            if _sign(moved) != _sign(free):
+                moved = 0.0
+            w = moved
+            pos = min(max(pos + w * scale, 0.0), high)
+            self.time += dt
+        self.velocity, self.position = w, pos
+
+
+def free_shaft(
+    model: ServoModel | None,
+    position: int,
+    params: ServoModelConfig | None = None,
+    *,
+    dt: float = 0.0005,
+    start: float = 0.0,
+) -> FreeShaft | XFreeShaft:
+    """The free shaft of ``model``'s law (``None``: the AX-12A)."""
+    if model is not None and model.law == "x_pid":
+        return XFreeShaft(position, model, params, dt=dt, start=start)
+    return FreeShaft(position, params, dt=dt, start=start)

@@ -7,9 +7,9 @@ about proportional to its load (hexa/servo/ax12.py).
 - ``position-error`` expects the joint at its set point. During a free swing-down the servo lags
   its set point by about one interpolation step Δθ plus its following error, so ε must exceed
   that: the longer t_con, the larger Δθ, the larger ε and the later a strike is seen (Fig. 4).
-- ``predictive`` expects the joint where a model of the servo would be when it is read: the
-  AX-12A compliance law (:class:`hexa.servo.free_shaft.FreeShaft` over
-  :class:`hexa.servo.ax12.AX12Bank`, a nominal link inertia, no gravity) driven by the same set
+- ``predictive`` expects the joint where a model of the servo would be when it is read: its
+  model's law (:func:`hexa.servo.free_shaft.free_shaft`: the AX-12A compliance law, or the X
+  series' profile and PID; a nominal link inertia, no gravity) driven by the same set
   point staircase, each set point applied when the tick's SYNC WRITE had reached the servo and
   the position sampled when the servo answered its READ — both from the tick's real timing
   (:attr:`~hexa.runtime.control_loop.Tick.written_at`, ``read_at``), whatever else shared the
@@ -46,7 +46,8 @@ from hexa.events import FootStrike
 from hexa.gaits import SwingDown, SwingDownStep
 from hexa.gaits.feasibility import READ_REPLY_BYTES, READ_REQUEST_BYTES, step_budget
 from hexa.hookspecs import Factory, hookimpl
-from hexa.servo.free_shaft import FreeShaft
+from hexa.servo.free_shaft import free_shaft
+from hexa.servo.model import ServoModel
 
 if TYPE_CHECKING:
     from hexa.gaits import GaitContext
@@ -211,7 +212,8 @@ class PredictiveDetector(PositionErrorDetector):
         for t in [t for t in self._groups if t < swing.start_time]:
             del self._groups[t]
         reads = [swing.servo_ids[i] for i in self.indices(swing.joints)]
-        self._models[swing.leg] = _SwingModel(swing, reads, self.servo_params, self.dt)
+        models = self.robot.servo_models() if self.robot is not None else {}
+        self._models[swing.leg] = _SwingModel(swing, reads, self.servo_params, self.dt, models)
 
     def instants(self, step: SwingDownStep) -> tuple[float, dict[int, float]]:
         """When this step's set points reached the servos, and when each read joint took the
@@ -287,17 +289,20 @@ class PredictiveDetector(PositionErrorDetector):
 
 
 class _SwingModel:
-    """The AX-12A law (:class:`~hexa.servo.free_shaft.FreeShaft`) on each read joint of one
-    swing-down, fed its set point staircase."""
+    """Each read joint's servo law (:func:`~hexa.servo.free_shaft.free_shaft` of its model:
+    the AX-12A's compliance, the X series' profile and PID) over one swing-down, fed its set
+    point staircase."""
 
     def __init__(
-        self, swing: SwingDown, read_ids: Sequence[int], params: ServoModelConfig, dt: float
+        self, swing: SwingDown, read_ids: Sequence[int], params: ServoModelConfig, dt: float,
+        models: Mapping[int, ServoModel] | None = None,
     ) -> None:
         self.read_ids = list(read_ids)
         self.joint = {sid: swing.servo_ids.index(sid) for sid in self.read_ids}
+        models = models or {}
         self.shafts = {
-            sid: FreeShaft(round(swing.init[self.joint[sid]]), params, dt=dt,
-                           start=swing.start_time)
+            sid: free_shaft(models.get(sid), round(swing.init[self.joint[sid]]), params, dt=dt,
+                            start=swing.start_time)
             for sid in self.read_ids
         }
         self.commanded = 0
