@@ -200,6 +200,7 @@ def _setup(robot: Robot, detector: object) -> dict[str, Any]:
     cfg = robot.config
     return {
         "detector": getattr(detector, "name", type(detector).__name__),
+        "unit": getattr(detector, "unit", "ticks"),
         "gait": cfg.gait.name, "t_con_ms": cfg.gait.t_con_ms, "t_des_s": cfg.gait.t_des_s,
         "swing_height_m": cfg.gait.swing_height_m, "backend": robot.backend.kind,
     }

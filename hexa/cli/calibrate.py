@@ -38,8 +38,9 @@ def register(subparsers: Any) -> None:
         "--swings", default="3", metavar="N", help="free swings per leg (default 3)"
     )
     parser.add_argument(
-        "--margin", default="3", metavar="TICKS",
-        help="eps = median free-swing error + TICKS (default 3, the paper's rule)",
+        "--margin", default="3", metavar="MARGIN",
+        help="eps = median free-swing error + MARGIN, in the detector's unit (default 3 "
+        "ticks, the paper's rule; mA for present-current)",
     )
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     add_transport_argument(parser)
@@ -65,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     config_path = Path(args.config)
     swings = int(bounded_number(args.swings, "--swings", 1, 100, what="a whole number",
                                 whole=True))
-    margin = bounded_number(args.margin, "--margin", 0, 100, what="a number of ticks")
+    margin = bounded_number(args.margin, "--margin", 0, 1000, what="a number")
     out = Path(args.out) if args.out else _configured_file(config_path) or Path("calibration.yaml")
     overrides = {"calibration.file": None, **transport_overrides(args)}
 
@@ -88,8 +89,9 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({**result.as_dict(), "file": str(path)}))
     else:
+        unit = result.setup.get("unit", "ticks")
         for leg, cal in result.legs.items():
-            print(f"{leg}: eps {cal.epsilon:5.1f} ticks (median {cal.median:.1f}, "
+            print(f"{leg}: eps {cal.epsilon:5.1f} {unit} (median {cal.median:.1f}, "
                   f"max {max(cal.errors):.1f}, {len(cal.errors)} steps)")
         print(f"wrote {path}")
     return 0

@@ -89,6 +89,9 @@ class SwingDownStep:
     read_at: Mapping[int, float] = field(default_factory=dict)
     """Loop time each reading's status packet had arrived, by servo id
     (:attr:`Tick.read_at`); a joint without one was read at a time unknown."""
+    present: Mapping[str, Mapping[int, int]] = field(default_factory=dict)
+    """The other present registers read with the positions (:attr:`Tick.present`: what the
+    run's detector asks for in ``registers``), by name, of the joints asked for."""
 
     @classmethod
     def of_tick(
@@ -101,7 +104,11 @@ class SwingDownStep:
         read, at = tick.positions, tick.read_at
         positions = {i: read[i] for i in reads if i in read} if read else {}
         times = {i: at[i] for i in positions if i in at} if positions and at else {}
-        return cls(swing, k, set_points, positions, tick.time, tick.written_at, times)
+        if not tick.present:
+            return cls(swing, k, set_points, positions, tick.time, tick.written_at, times)
+        present = {name: {i: values[i] for i in positions if i in values}
+                   for name, values in tick.present.items()}
+        return cls(swing, k, set_points, positions, tick.time, tick.written_at, times, present)
 
     @property
     def leg(self) -> str:

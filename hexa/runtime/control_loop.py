@@ -31,7 +31,7 @@ import asyncio
 import contextlib
 import statistics
 import types
-from collections.abc import Awaitable, Callable, Generator, Iterable, Mapping
+from collections.abc import Awaitable, Callable, Generator, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
 
@@ -53,6 +53,8 @@ def _yield() -> Generator[None, None, None]:
     yield
 
 
+MAX_BLOCK = 32
+"""Most bytes read per servo with ``present_registers`` (position and the others)."""
 MAX_PERIOD_SAMPLES = 100_000
 """Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
 
@@ -79,18 +81,25 @@ class Tick:
     """Loop-clock time each READ's status packet had arrived (servo id → s), measured by the
     bus as it took the reply: the servo sampled its position one return delay and one reply
     wire time earlier (:func:`hexa.bus.timing.sampled_at`)."""
+    present: Mapping[str, Mapping[int, int]] = field(default_factory=dict)
+    """The loop's other present registers (``present_registers``: Present Current, Present
+    Load …), read in the same transaction as each position: register name → servo id →
+    value (signed where the register is). Empty when the loop reads positions alone."""
 
 
 _set_index, _set_time, _set_written, _set_positions, _set_finished, _set_written_at, \
-    _set_read_at = (
+    _set_read_at, _set_present = (
         Tick.__dict__[name].__set__
-        for name in ("index", "time", "written", "positions", "finished", "written_at", "read_at")
+        for name in ("index", "time", "written", "positions", "finished", "written_at", "read_at",
+                     "present")
     )
+_NOTHING_ELSE: Mapping[str, Mapping[int, int]] = types.MappingProxyType({})
 
 
 def _new_tick(
     index: int, time: float, written: Mapping[int, int], positions: Mapping[int, int],
     finished: float, written_at: float | None, read_at: Mapping[int, float],
+    present: Mapping[str, Mapping[int, int]] = _NOTHING_ELSE,
 ) -> Tick:
     """``Tick(index, time, written, positions, finished, written_at, read_at)``: its slots
     filled directly, without the frozen dataclass's ``__init__`` (one a tick)."""
@@ -102,6 +111,7 @@ def _new_tick(
     _set_finished(tick, finished)
     _set_written_at(tick, written_at)
     _set_read_at(tick, read_at)
+    _set_present(tick, present)
     return tick
 
 
@@ -124,6 +134,7 @@ class ControlLoop:
         position_register: str = "PRESENT_POSITION",
         goal_register: str = "GOAL_POSITION",
         group_read: Literal["fast", "sync", "single"] = "single",
+        present_registers: Sequence[str] = (),
     ) -> None:
         if period_s <= 0:
             raise ValueError(f"control period must be positive, got {period_s}")
@@ -135,6 +146,11 @@ class ControlLoop:
         self.group_read = group_read
         """How a tick reads several servos: one FAST SYNC READ, one SYNC READ (Protocol 2.0),
         or one READ each; a group read that fails falls back to single READs that tick."""
+        self.present_registers = tuple(present_registers)
+        """Registers read with every position, in one block per servo (:attr:`Tick.present`):
+        what a contact detector that judges load or current needs."""
+        self._block: tuple[int, int, tuple[tuple[str, Register], ...]] | None = None
+        """(address, count, registers) of the block read when ``present_registers`` is set."""
         self._position_register = position_register
         self._goal_register = goal_register
         self._goal: Register | None = None
@@ -337,15 +353,19 @@ class ControlLoop:
                         written_at = loop.time()
                         joints.mark_written(written)
                         self.writes += 1
+                    present = _NOTHING_ELSE
                     if reads:
                         read_at: dict[int, float] = {}
-                        positions = await self._read_all(reads, read_at)
+                        if self.present_registers:
+                            positions, present = await self._read_blocks(reads, read_at)
+                        else:
+                            positions = await self._read_all(reads, read_at)
                     else:
                         positions, read_at = {}, {}
                     if self._jobs:
                         await self._run_jobs()
                     tick = _new_tick(self.ticks, start, written, positions, loop.time(),
-                                     written_at, read_at)
+                                     written_at, read_at, present)
                     self.ticks += 1
                 except BaseException:
                     self._waiters = waiters + self._waiters  # failed or cancelled with the rest
@@ -393,6 +413,64 @@ class ControlLoop:
             positions[sid] = value
             read_at[sid] = at
         return positions
+
+    def _present_block(self) -> tuple[int, int, tuple[tuple[str, Register], ...]]:
+        """The one block of the control table holding the position and every present
+        register (looked up once); ``ValueError`` naming them when they lie more than
+        :data:`MAX_BLOCK` bytes apart."""
+        if self._block is None:
+            names = (self._position_register, *self.present_registers)
+            regs = tuple((name, self.bus.register(name)) for name in names)
+            start = min(r.address for _, r in regs)
+            end = max(r.address + r.size for _, r in regs)
+            if end - start > MAX_BLOCK:
+                raise ValueError(f"{', '.join(names)} span {end - start} bytes: more than "
+                                 f"{MAX_BLOCK} to read with each position")
+            self._block = (start, end - start, regs)
+        return self._block
+
+    async def _read_blocks(
+        self, reads: set[int], read_at: dict[int, float]
+    ) -> tuple[dict[int, int], dict[str, dict[int, int]]]:
+        """:meth:`_read_all` of the block holding the position and ``present_registers``:
+        one READ per servo, or one group read of them all; the positions, and the other
+        registers' values by name."""
+        start, count, regs = self._present_block()
+        ids = sorted(reads)
+        blocks: dict[int, bytes] = {}
+        if self.group_read != "single" and len(ids) > 1:
+            try:
+                blocks = dict(await self.bus.sync_read_bytes(
+                    start, count, ids, fast=self.group_read == "fast"))
+            except (BusTimeout, CorruptReply, ProtocolError):
+                blocks = {}
+            at = self._time()
+            for sid in blocks:
+                read_at[sid] = at
+        if not blocks:
+            for sid in ids:
+                try:
+                    blocks[sid] = await self.bus.read_bytes(sid, start, count)
+                except (BusTimeout, CorruptReply) as exc:
+                    self._missed_read(sid, exc)
+                    continue
+                read_at[sid] = self._time()
+        positions: dict[int, int] = {}
+        present: dict[str, dict[int, int]] = {name: {} for name, _ in regs[1:]}
+        record, missed = self.joints.record, self._missed
+        for sid, data in blocks.items():
+            for index, (name, reg) in enumerate(regs):
+                offset = reg.address - start
+                value = reg.decode(int.from_bytes(data[offset:offset + reg.size], "little"))
+                if index == 0:
+                    positions[sid] = value
+                    record(sid, value, read_at[sid])
+                else:
+                    present[name][sid] = value
+            if missed:
+                missed.pop(sid, None)
+        self.reads += len(blocks)
+        return positions, present
 
     async def _read_group(
         self, ids: list[int], reg: Register, read_at: dict[int, float]

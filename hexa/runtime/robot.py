@@ -205,6 +205,21 @@ class Robot:
             raise RuntimeError("robot not started: use `async with robot:`")
         return self._ctx
 
+    def present_registers(self) -> tuple[str, ...]:
+        """The present registers the run's contact detector judges besides the position
+        (its ``registers``, e.g. ``("PRESENT_CURRENT",)``): the control loop reads them with
+        every position. A register a joint's servo model lacks is a ConfigError naming
+        ``plugins.contact_detector``."""
+        names = tuple(getattr(self.detector, "registers", ()) or ())
+        for sid, model in self.config.robot.servo_models().items():
+            for name in names:
+                if name not in model.table:
+                    raise ConfigError(
+                        f"detector {getattr(self.detector, 'name', '?')!r} reads {name}, "
+                        f"which servo {sid} ({model.title}) does not have",
+                        field="plugins.contact_detector")
+        return names
+
     @property
     def bus(self) -> Bus:
         if self._bus is None:
@@ -242,7 +257,8 @@ class Robot:
                 self.backend.t0 = loop.time()
                 loop.set_advance(self.backend.advance)  # type: ignore[attr-defined]
             self._loop = ControlLoop(bus, self.joints, self.config.gait.t_con_ms / 1e3,
-                                     events=self.events, group_read=self.config.group_read)
+                                     events=self.events, group_read=self.config.group_read,
+                                     present_registers=self.present_registers())
             self._ctx = GaitContext(
                 self.config, self.kinematics, self.joints, self._loop, self.odometry,
                 self.events, self.leveler, self.detector, self.progress, self.command,
