@@ -10,9 +10,10 @@ leg's acceleration, gravity and friction. So the detector fires when
     I · s > ε,   s = +1 when the swing-down moves the joint toward larger ticks, else −1,
 
 on any read joint (``reads``, default the femur), after the first ``ignore_s`` of the
-swing-down (the servo starting to move draws current too). Present Current comes in the same
-transaction as the position: the detector names it in :attr:`registers`, and the control loop
-reads the block from Present Current to Present Position with each READ or group read.
+swing-down (accelerating the leg from rest draws as much current as a light touch). Present
+Current comes in the same transaction as the position: the detector names it in
+:attr:`registers`, and the control loop reads the block from Present Current to Present
+Position with each READ or group read.
 
 ε is in mA. ``hexa calibrate`` measures it as for the position detectors — the median of
 I · s over free swings plus a margin — and writes it where those write theirs (the
@@ -21,7 +22,7 @@ A :class:`~hexa.events.FootStrike` of this detector carries the read position an
 in ticks and, as ``error`` and ``threshold``, the current and ε in mA.
 
 Parameters (``gait.params.detector``): ``epsilon_ma`` (ε when no threshold is given, default
-200), ``ignore_s`` (default 0.012 s, at least the first step).
+200), ``ignore_s`` (default 0.04 s, at least the first step).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from hexa_plugins.detectors import PositionErrorDetector, Thresholds, _positive
 
 CURRENT = "PRESENT_CURRENT"
 DEFAULT_EPSILON_MA = 200.0
+DEFAULT_IGNORE_S = 0.04
 
 
 class PresentCurrentDetector(PositionErrorDetector):
@@ -61,12 +63,18 @@ class PresentCurrentDetector(PositionErrorDetector):
     ) -> None:
         super().__init__(robot=robot, thresholds=thresholds, params=params, **kwargs)
         self.default_epsilon = _positive(self._params, "epsilon_ma", DEFAULT_EPSILON_MA)
+        self.ignore_s = _positive(self._params, "ignore_s", DEFAULT_IGNORE_S, zero=True)
         self._amps: dict[int, float] = {}
         """Present Current's unit of each read servo [A]."""
         if robot is not None:
             for sid, model in robot.servo_models().items():
                 self._amps[sid] = _current_unit(sid, model)
         self._down: dict[str, dict[int, float]] = {}
+
+    def ignored(self, step: SwingDownStep) -> bool:
+        """The steps within ``ignore_s`` of the swing-down's start (default 0.04 s) are never
+        judged: the current accelerating the leg from rest is as large as a light touch's."""
+        return step.k <= 1 or step.k * step.swing.t_con <= self.ignore_s + 1e-9
 
     def begin(self, swing: SwingDown) -> None:
         """Note the direction each read joint moves in this swing-down."""
