@@ -4,7 +4,7 @@
 # 11.1 V), no-load 61 rpm at 12 V; 4096 ticks per turn, tick 2048 = centre. A servo maps ticks
 # to its joint angle as
 #   angle = direction * (tick - 2048 - offset) * 360/4096 deg
-# (docs/servos.md). The twin does not simulate X-series servos yet: run it with --port.
+# (docs/servos.md). On the twin its joints follow the X-series law (hexa/servo/xseries.py).
 
 name: xl430-hexapod
 servo: xl430-w250

@@ -211,9 +211,10 @@ def write_thresholds(calibration: Calibration, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     margin = calibration.setup.get("margin_ticks", MARGIN_TICKS)
+    unit = calibration.setup.get("unit", "ticks")
     header = (
         f"# Contact thresholds from `hexa calibrate`: eps = median free-swing error + {margin:g}"
-        " ticks.\n"
+        f" {unit}.\n"
         "# Valid for the setup below only; reference it as calibration.file in a config.\n"
     )
     path.write_text(header + yaml.safe_dump(calibration.as_dict(), sort_keys=False), "utf-8")

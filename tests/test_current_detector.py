@@ -80,3 +80,21 @@ def test_a_servo_without_current_is_one_line_and_exit_2(
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "plugins.contact_detector" in err
     assert "XL430-W250, which reports no PRESENT_CURRENT" in err
+
+
+def test_hexa_calibrate_measures_eps_in_ma(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Calibrated the same way as the position detectors: free swings, median + margin, in the
+    detector's unit (a free swing's current along the swing-down stays near zero)."""
+    out = tmp_path / "thresholds.yaml"
+    config = ROOT / "config" / "sim-xm430-rough.yaml"
+    assert main(["calibrate", str(config), "--leg", "lf", "--swings", "1", "--margin", "150",
+                 "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "lf: eps" in printed and " mA (median " in printed
+    assert "+ 150 mA." in out.read_text().splitlines()[0]
+    assert main(["calibrate", str(config), "--leg", "lf", "--swings", "1", "--json",
+                 "--out", str(out)]) == 0
+    leg = json.loads(capsys.readouterr().out)["legs"]["lf"]
+    assert abs(leg["median_ticks"]) < 40 and leg["max_ticks"] < 140

@@ -161,3 +161,32 @@ def test_start_up_writes_an_x_series_eeprom_register_with_torque_off(tmp_path: P
     delays, height = run(main_, config)
     assert delays == [0] * 18
     assert height == pytest.approx(XL430_ROBOT.stance.height, abs=0.01)
+
+
+def test_the_predictive_detector_follows_the_xl430_law_in_a_free_swing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`hexa calibrate` of the XL430 mock-up config: the femur lags its set point by some 160
+    ticks in a free swing-down (the default D gain), but the predictive detector's model of the
+    X-series law by a few ticks only; the position-error detector's median is that lag."""
+    config = ROOT / "config" / "sim-xl430-rough.yaml"
+    medians = {}
+    for detector in ("predictive", "position-error"):
+        out = tmp_path / f"{detector}.yaml"
+        args = ["calibrate", str(config), "--leg", "lf", "--swings", "1", "--json",
+                "--out", str(out)]
+        if detector == "position-error":
+            args += ["--margin", "30"]
+            text = config.read_text().replace("contact_detector: predictive",
+                                              "contact_detector: position-error")
+            text = "\n".join(line for line in text.splitlines() if "dt_s:" not in line)
+            config_pe = tmp_path / "sim-xl430-pe.yaml"
+            config_pe.write_text(text.replace("robot: robot-xl430.yaml",
+                                              f"robot: {ROOT / 'config/robot-xl430.yaml'}"))
+            args[1] = str(config_pe)
+        assert main(args) == 0
+        result = json.loads(capsys.readouterr().out)
+        medians[detector] = result["legs"]["lf"]["median_ticks"]
+        assert result["setup"]["detector"] == detector
+    assert medians["predictive"] < 6
+    assert 120 < medians["position-error"] < 200
