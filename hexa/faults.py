@@ -190,3 +190,23 @@ class FaultInjector:
             data[pos] ^= 1 << self._rng.randrange(8)
             reply = bytes(data)
         return reply, spec.delay_ms / 1e3
+
+
+class InjectedFaults:
+    """What a line's fault seam shares, whatever its protocol: the ``injector`` it applies
+    and its counts (``alarms``: per kind, ``"overload"`` and ``"overheat"``, the alarms
+    raised on servos)."""
+
+    def __init__(self, injector: FaultInjector) -> None:
+        self.injector = injector
+        self.alarms: dict[str, int] = {"overload": 0, "overheat": 0}
+
+    @property
+    def spec(self) -> FaultSpec:
+        return self.injector.spec
+
+    @property
+    def injected(self) -> dict[str, int]:
+        """Replies corrupted, dropped and swallowed by silence, plus alarms raised."""
+        return {**self.injector.injected, **self.alarms}
+

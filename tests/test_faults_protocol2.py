@@ -26,7 +26,8 @@ from test_bringup_tools import PATIENT, emulated, hexa
 from hexa.bus import Bus
 from hexa.cli.main import main
 from hexa.emulator.chain2 import Protocol2Chain
-from hexa.emulator.faults2 import OVERLOAD_BIT, install_faults2
+from hexa.emulator.faults import install_faults
+from hexa.emulator.faults2 import OVERLOAD_BIT
 from hexa.errors import BusTimeout, CorruptReply, ProtocolError
 from hexa.faults import FaultSpec, TimedFault
 from hexa.protocol.codec import PROTOCOL2
@@ -43,7 +44,7 @@ def x_chain(spec: FaultSpec) -> Protocol2Chain:
     chain = Protocol2Chain.of_model(XL430_W250, [1, 2, 3], BAUD)
     for servo in chain.servos:
         servo.set("TORQUE_ENABLE", 1)
-    install_faults2(chain, spec, seed=1)
+    install_faults(chain, spec, seed=1)
     return chain
 
 

@@ -26,7 +26,6 @@ from hexa.cli.common import (
 from hexa.emulator.chain import BAUD_TOLERANCE, Line, ServoChain
 from hexa.emulator.chain2 import Protocol2Chain
 from hexa.emulator.faults import cli_faults
-from hexa.emulator.faults2 import cli_faults2
 from hexa.emulator.pty import PtyEmulator
 from hexa.errors import ConfigError
 from hexa.servo.model import ServoModel
@@ -97,7 +96,7 @@ def build_protocol2_chain(args: argparse.Namespace, model: ServoModel) -> Protoc
                           field="--model")
     chain = Protocol2Chain.of_model(model, [i for i in ids if i <= 252], baud)
     if getattr(args, "faults", None) is not None:
-        cli_faults2(chain, args.faults, args.seed)
+        cli_faults(chain, args.faults, args.seed)
     return chain
 
 
@@ -128,10 +127,7 @@ def run(args: argparse.Namespace) -> int:
             twin = RealtimeTwin.from_config(args.world, ax_baud_rate(args.baud))
         ax_chain = twin.chain if twin is not None else build_chain(args)
         if getattr(args, "faults", None) is not None:
-            if isinstance(ax_chain, ServoChain):
-                cli_faults(ax_chain, args.faults, args.seed)
-            else:
-                cli_faults2(ax_chain, args.faults, args.seed)
+            cli_faults(ax_chain, args.faults, args.seed)
         title = ax_chain.servos[0].table.name if isinstance(ax_chain, ServoChain) else (
             twin.twin.world.servo_model.title if twin is not None else "AX-12A")
         chain = ax_chain

@@ -17,12 +17,15 @@ return path, the common failure of a daisy-chained bus).
 from __future__ import annotations
 
 import time
+from typing import overload
 
 from hexa.emulator.chain import Reply, ServoChain
+from hexa.emulator.chain2 import Protocol2Chain
+from hexa.emulator.faults2 import Protocol2Faults
 from hexa.emulator.framing import Frame
 from hexa.emulator.servo import HARDWARE_ERRORS, EmulatedServo
 from hexa.errors import ConfigError
-from hexa.faults import FaultInjector, FaultSpec
+from hexa.faults import FaultInjector, FaultSpec, InjectedFaults
 from hexa.protocol.control_table import AX12A
 from hexa.protocol.errors import ErrorFlag
 from hexa.protocol.instructions import Instruction
@@ -33,26 +36,16 @@ _KIND_BITS = {"overload": int(ErrorFlag.OVERLOAD), "overheat": int(ErrorFlag.OVE
 _SIDE_EFFECT_FREE = (Instruction.PING, Instruction.READ)
 
 
-class ChainFaults:
+class ChainFaults(InjectedFaults):
     """The :class:`~hexa.emulator.chain.ReplyFaults` of ``chain``, driven by ``injector``.
 
     ``alarms`` counts, per kind (``"overload"``, ``"overheat"``), the servos it raised.
     """
 
     def __init__(self, chain: ServoChain, injector: FaultInjector) -> None:
+        super().__init__(injector)
         self.chain = chain
-        self.injector = injector
-        self.alarms: dict[str, int] = {"overload": 0, "overheat": 0}
         self._raised: set[tuple[str, int]] = set()
-
-    @property
-    def spec(self) -> FaultSpec:
-        return self.injector.spec
-
-    @property
-    def injected(self) -> dict[str, int]:
-        """Replies corrupted, dropped and swallowed by silence, plus alarms raised."""
-        return {**self.injector.injected, **self.alarms}
 
     def update(self, now: float) -> set[int]:
         """Raise every overload/overheat due by ``now``; the ids whose alarm bits changed.
@@ -125,21 +118,41 @@ def _refreshed(servo: EmulatedServo, frame: Frame, reply: Reply, now: float) -> 
     return Reply(reply.delay_s, bytes(data), reply.servo_id)
 
 
+@overload
 def install_faults(
     chain: ServoChain, spec: FaultSpec, *, seed: int = 0, t0: float = 0.0
-) -> ChainFaults:
-    """Make ``chain`` apply ``spec`` (``at_s`` counted from clock time ``t0``); the adapter.
+) -> ChainFaults: ...
+
+
+@overload
+def install_faults(
+    chain: Protocol2Chain, spec: FaultSpec, *, seed: int = 0, t0: float = 0.0
+) -> Protocol2Faults: ...
+
+
+def install_faults(
+    chain: ServoChain | Protocol2Chain, spec: FaultSpec, *, seed: int = 0, t0: float = 0.0
+) -> ChainFaults | Protocol2Faults:
+    """Make ``chain`` apply ``spec`` (``at_s`` counted from clock time ``t0``): a Protocol 1.0
+    chain through :class:`ChainFaults`, a Protocol 2.0 one through
+    :class:`~hexa.emulator.faults2.Protocol2Faults`.
 
     Raises :class:`~hexa.errors.ConfigError` (field ``faults.<kind>[i].id``) when a timed
     fault names a servo that is not on the chain.
     """
     spec.check_ids(chain.ids)
-    faults = ChainFaults(chain, FaultInjector(spec, seed=seed, t0=t0))
+    injector = FaultInjector(spec, seed=seed, t0=t0)
+    if isinstance(chain, ServoChain):
+        faults: ChainFaults | Protocol2Faults = ChainFaults(chain, injector)
+    else:
+        faults = Protocol2Faults(chain, injector)
     chain.faults = faults
     return faults
 
 
-def cli_faults(chain: ServoChain, text: str, seed: int = 0) -> ChainFaults:
+def cli_faults(
+    chain: ServoChain | Protocol2Chain, text: str, seed: int = 0
+) -> ChainFaults | Protocol2Faults:
     """Install the ``--faults`` form ``text`` on ``chain``, ``at_s`` counted from now
     (monotonic clock, as the pty emulator's); every error is a ConfigError naming ``--faults``."""
     try:

@@ -12,16 +12,15 @@ Alert bit until the master REBOOTs the servo. With ``for_s`` the cause lasts tha
 servo rebooted within it latches again. The chain never reads a clock: alarms are latched when
 a request arrives (or when a time driver calls :meth:`Protocol2Faults.update`, e.g. the
 twin's ``advance``). Everything is deterministic from the injector's seed and the requests.
+:func:`hexa.emulator.faults.install_faults` installs it on a Protocol 2.0 chain.
 """
 
 from __future__ import annotations
 
-import time
 from typing import TYPE_CHECKING
 
 from hexa.emulator.chain import Reply
-from hexa.errors import ConfigError
-from hexa.faults import FaultInjector, FaultSpec, TimedFault
+from hexa.faults import FaultInjector, InjectedFaults, TimedFault
 
 if TYPE_CHECKING:
     from hexa.emulator.chain2 import Protocol2Chain
@@ -33,25 +32,15 @@ OVERHEATING_BIT = 0x04
 _KINDS = (("overload", OVERLOAD_BIT), ("overheat", OVERHEATING_BIT))
 
 
-class Protocol2Faults:
+class Protocol2Faults(InjectedFaults):
     """The fault seam of ``chain``, driven by ``injector``; ``alarms`` counts the latches
     per kind."""
 
     def __init__(self, chain: Protocol2Chain, injector: FaultInjector) -> None:
+        super().__init__(injector)
         self.chain = chain
-        self.injector = injector
-        self.alarms: dict[str, int] = {"overload": 0, "overheat": 0}
         self._latched: set[tuple[str, int]] = set()
         """(kind, index in the spec) of every fault latched at least once."""
-
-    @property
-    def spec(self) -> FaultSpec:
-        return self.injector.spec
-
-    @property
-    def injected(self) -> dict[str, int]:
-        """Replies corrupted, dropped and swallowed by silence, plus alarms latched."""
-        return {**self.injector.injected, **self.alarms}
 
     def silent(self, servo_id: int, now: float) -> bool:
         return self.injector.silent(servo_id, now)
@@ -95,28 +84,3 @@ class Protocol2Faults:
         if data is None:
             return None
         return Reply(reply.delay_s + extra_s, data, reply.servo_id)
-
-
-def install_faults2(
-    chain: Protocol2Chain, spec: FaultSpec, *, seed: int = 0, t0: float = 0.0
-) -> Protocol2Faults:
-    """Make ``chain`` apply ``spec`` (``at_s`` counted from clock time ``t0``).
-
-    Raises :class:`~hexa.errors.ConfigError` (field ``faults.<kind>[i].id``) when a timed
-    fault names a servo that is not on the chain.
-    """
-    spec.check_ids(chain.ids)
-    faults = Protocol2Faults(chain, FaultInjector(spec, seed=seed, t0=t0))
-    chain.faults = faults
-    return faults
-
-
-def cli_faults2(chain: Protocol2Chain, text: str, seed: int = 0) -> Protocol2Faults:
-    """Install the ``--faults`` form ``text`` on ``chain``, ``at_s`` counted from now
-    (monotonic clock, as the pty emulator's); every error is a ConfigError naming ``--faults``."""
-    try:
-        return install_faults2(chain, FaultSpec.parse(text), seed=seed, t0=time.monotonic())
-    except ConfigError as exc:
-        if exc.field == "--faults":
-            raise
-        raise ConfigError(str(exc), field="--faults") from None

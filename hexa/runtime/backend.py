@@ -118,19 +118,14 @@ def open_backend(
     ``NAME:PORT`` of any transport plugin, see :mod:`hexa.transports.registry`). Builds the
     twin's model (may take a moment); opens nothing yet."""
     if port is None and config.backend.kind == "sim":
-        from hexa.emulator.chain import ServoChain
         from hexa.emulator.faults import install_faults
-        from hexa.emulator.faults2 import install_faults2
         from hexa.sim.twin import Twin
 
         twin = Twin(config.robot, config.backend.sim, baudrate=config.bus.baudrate)
         faults: ChainFaults | Protocol2Faults | None = None
         spec = config.faults.to_spec()
         if spec.active:
-            if isinstance(twin.chain, ServoChain):
-                faults = install_faults(twin.chain, spec, seed=config.seed)
-            else:
-                faults = install_faults2(twin.chain, spec, seed=config.seed)
+            faults = install_faults(twin.chain, spec, seed=config.seed)
         return Backend("sim", twin.transport(), twin=twin, faults=faults)
     if port is None:
         serial = config.backend.serial

@@ -14,6 +14,7 @@ with the same arithmetic for servos with registers (a test holds the two to the 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -28,18 +29,18 @@ _GOAL, _TORQUE_ENABLE = AX12A["GOAL_POSITION"].address, AX12A["TORQUE_ENABLE"].a
 MAX_TICK = 1023.0
 
 
-class FreeShaft:
-    """An AX-12A at ``position`` [ticks], torque on and at rest at loop time ``start``,
-    stepped every ``dt`` with the datasheet's default compliance settings."""
+class _Shaft:
+    """What both shafts share: a shaft at ``position`` [ticks] on a nominal load inertia,
+    integrated in whole steps of ``dt`` from loop time ``start`` (back-EMF damping implicit,
+    gearbox friction, no gravity). Subclasses give the law: ``_duty`` (the duty at a
+    position, advancing the controller one step), ``_settled``, the drive torque and the
+    driven damping."""
 
-    def __init__(
-        self,
-        position: int,
-        params: ServoModelConfig | None = None,
-        *,
-        dt: float = 0.0005,
-        start: float = 0.0,
-    ) -> None:
+    _duty: Callable[[float], float]
+    _settled: Callable[[], bool]
+
+    def __init__(self, position: int, params: ServoModelConfig | None, dt: float,
+                 start: float, high: float) -> None:
         self.params = p = params or ServoModelConfig()
         self.dt = dt
         self.time = start
@@ -49,20 +50,10 @@ class FreeShaft:
         self.velocity = 0.0
         """Shaft speed [rad/s], + toward larger ticks."""
         self.inertia = p.armature + p.nominal_load_inertia
-        self.bank = AX12Bank(1, dt, p)
-        self._image = AX12A.defaults()
-        self._image[_GOAL : _GOAL + 2] = int(position).to_bytes(2, "little")
-        self._image[_TORQUE_ENABLE] = 1
-        self.bank.load(0, self._image)
-        self.bank.hold(0, self.position)
-        bank = self.bank
-        self._damping = (float(bank.damping) if bank.enabled[0] else 0.0) + p.viscous_friction
-
-    def command(self, goal: int, at: float) -> None:
-        """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
-        self.advance(at)
-        self._image[_GOAL : _GOAL + 2] = int(goal).to_bytes(2, "little")
-        self.bank.on_write(0, self._image, _GOAL, 2)
+        self._high = high
+        self._scale = dt * TICKS_PER_RAD
+        self._drive = 0.0
+        self._damping = p.viscous_friction
 
     def position_at(self, at: float) -> float:
         """Where the shaft is at loop time ``at`` [ticks] (integrated up to it)."""
@@ -76,15 +67,14 @@ class FreeShaft:
             self._integrate(steps)
 
     def _integrate(self, steps: int) -> None:
-        bank, dt, inertia = self.bank, self.dt, self.inertia
+        dt, inertia = self.dt, self.inertia
         coulomb = self.params.coulomb_friction
-        drive = bank.drive_torque
-        damping = self._damping
+        drive, damping, scale, high = self._drive, self._damping, self._scale, self._high
+        control = self._duty
         w, pos = self.velocity, self.position
-        scale = dt * TICKS_PER_RAD
         for k in range(steps):
-            duty = bank.control_one(pos)
-            if duty == 0.0 and w == 0.0 and bank.settled():
+            duty = control(pos)
+            if duty == 0.0 and w == 0.0 and self._settled():
                 self.velocity, self.position = w, pos
                 self.time += (steps - k) * dt  # at rest and undriven: it stays put
                 return
@@ -97,21 +87,47 @@ class FreeShaft:
                 moved = 0.0
             w = moved
             pos += w * scale
-            pos = min(max(pos, 0.0), MAX_TICK)
+            pos = min(max(pos, 0.0), high)
             self.time += dt
         self.velocity, self.position = w, pos
 
 
-def _sign(x: float) -> float:
-    """``np.sign`` of a float: -1, 0 or 1 (0.0 for either zero)."""
-    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
+class FreeShaft(_Shaft):
+    """An AX-12A at ``position`` [ticks], torque on and at rest at loop time ``start``,
+    stepped every ``dt`` with the datasheet's default compliance settings."""
+
+    def __init__(
+        self,
+        position: int,
+        params: ServoModelConfig | None = None,
+        *,
+        dt: float = 0.0005,
+        start: float = 0.0,
+    ) -> None:
+        super().__init__(position, params, dt, start, MAX_TICK)
+        p = self.params
+        self.bank = bank = AX12Bank(1, dt, p)
+        self._image = AX12A.defaults()
+        self._image[_GOAL : _GOAL + 2] = int(position).to_bytes(2, "little")
+        self._image[_TORQUE_ENABLE] = 1
+        bank.load(0, self._image)
+        bank.hold(0, self.position)
+        self._drive = bank.drive_torque
+        self._damping = (float(bank.damping) if bank.enabled[0] else 0.0) + p.viscous_friction
+        self._duty = bank.control_one
+        self._settled = bank.settled
+
+    def command(self, goal: int, at: float) -> None:
+        """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
+        self.advance(at)
+        self._image[_GOAL : _GOAL + 2] = int(goal).to_bytes(2, "little")
+        self.bank.on_write(0, self._image, _GOAL, 2)
 
 
-class XFreeShaft:
+class XFreeShaft(_Shaft):
     """An X-series servo of ``model`` (its default gains and profile) at ``position``
     [ticks], torque on and at rest at loop time ``start``: :class:`FreeShaft`'s contract
-    under the profile and PID of :class:`~hexa.servo.xseries.XSeriesBank`, integrated the same
-    way (nominal load inertia, back-EMF damping implicit, gearbox friction, no gravity).
+    under the profile and PID of :class:`~hexa.servo.xseries.XSeriesBank`.
 
     Under the XL430-W250's default D gain the servo follows a moving set point some 90 ms
     behind (docs/servos.md): a contact detector that expects the joint at its set point must
@@ -126,70 +142,37 @@ class XFreeShaft:
         dt: float = 0.0005,
         start: float = 0.0,
     ) -> None:
-        self.params = p = params or ServoModelConfig()
+        super().__init__(position, params, dt, start, float(model.max_tick))
+        p = self.params
         self.model = model
-        self.dt = dt
-        self.time = start
-        self.position = float(position)
-        self.velocity = 0.0
-        self.inertia = p.armature + p.nominal_load_inertia
-        self.bank = XSeriesBank(1, dt, model, supply_voltage=p.supply_voltage)
+        self._scale = dt * model.ticks_per_rad
+        self.bank = bank = XSeriesBank(1, dt, model, supply_voltage=p.supply_voltage)
         table = model.table
         self._goal = table.GOAL_POSITION
         self._image = table.defaults()
         self._put(self._goal, int(position))
         self._put(table.TORQUE_ENABLE, 1)
-        self.bank.load(0, self._image)
-        self.bank.hold(0, self.position)
-        self._damping = float(self.bank.damping) + p.viscous_friction
+        bank.load(0, self._image)
+        bank.hold(0, self.position)
+        self._drive = bank.drive_torque
+        self._damping = float(bank.damping) + p.viscous_friction
         self._at = np.zeros(1)
-        self._scale = dt * model.ticks_per_rad
+        self._duty = self._control
+        self._settled = bank.settled
 
     def _put(self, reg: Register, value: int) -> None:
         raw = reg.encode(value).to_bytes(reg.size, "little")
         self._image[reg.address : reg.address + reg.size] = raw
+
+    def _control(self, position: float) -> float:
+        self._at[0] = position
+        return float(self.bank.control(self._at)[0])
 
     def command(self, goal: int, at: float) -> None:
         """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
         self.advance(at)
         self._put(self._goal, int(goal))
         self.bank.on_write(0, self._image, self._goal.address, self._goal.size)
-
-    def position_at(self, at: float) -> float:
-        """Where the shaft is at loop time ``at`` [ticks] (integrated up to it)."""
-        self.advance(at)
-        return self.position
-
-    def advance(self, now: float) -> None:
-        """Integrate in whole steps of ``dt`` up to ``now`` (no step for a past instant)."""
-        steps = math.floor((now - self.time) / self.dt + 1e-9)
-        if steps > 0:
-            self._integrate(steps)
-
-    def _integrate(self, steps: int) -> None:
-        bank, dt, inertia = self.bank, self.dt, self.inertia
-        coulomb = self.params.coulomb_friction
-        drive, damping, scale, at = bank.drive_torque, self._damping, self._scale, self._at
-        w, pos = self.velocity, self.position
-        high = float(self.model.max_tick)
-        for k in range(steps):
-            at[0] = pos
-            duty = float(bank.control(at)[0])
-            if duty == 0.0 and w == 0.0 and bank.settled():
-                self.velocity, self.position = w, pos
-                self.time += (steps - k) * dt
-                return
-            tau = drive * duty
-            momentum = inertia * w
-            denominator = inertia + dt * damping
-            free = (momentum + dt * tau) / denominator
-            moved = (momentum + dt * (tau - coulomb * _sign(free))) / denominator
-            if _sign(moved) != _sign(free):
-                moved = 0.0
-            w = moved
-            pos = min(max(pos + w * scale, 0.0), high)
-            self.time += dt
-        self.velocity, self.position = w, pos
 
 
 def free_shaft(
@@ -204,3 +187,8 @@ def free_shaft(
     if model is not None and model.law == "x_pid":
         return XFreeShaft(position, model, params, dt=dt, start=start)
     return FreeShaft(position, params, dt=dt, start=start)
+
+
+def _sign(x: float) -> float:
+    """``np.sign`` of a float: -1, 0 or 1 (0.0 for either zero)."""
+    return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0

@@ -30,12 +30,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from hexa.config.robot import RobotDescription
 from hexa.errors import ConfigError
 from hexa.gaits import SwingDown, SwingDownStep
 from hexa.hookspecs import Factory, hookimpl
 from hexa.servo.model import ServoModel
-from hexa_plugins.detectors import PositionErrorDetector, Thresholds, _positive
+from hexa_plugins.detectors import PositionErrorDetector, _positive
 
 CURRENT = "PRESENT_CURRENT"
 DEFAULT_EPSILON_MA = 200.0
@@ -53,15 +52,11 @@ class PresentCurrentDetector(PositionErrorDetector):
     """Present registers the control loop reads with each position for this detector."""
     accepted: ClassVar[frozenset[str]] = frozenset({"epsilon_ma", "ignore_s"})
 
-    def __init__(
-        self,
-        *,
-        robot: RobotDescription | None = None,
-        thresholds: Thresholds | None = None,
-        params: Mapping[str, Any] | None = None,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(robot=robot, thresholds=thresholds, params=params, **kwargs)
+    def __init__(self, **kwargs: Any) -> None:
+        """The keywords of :class:`PositionErrorDetector` (``robot``, ``thresholds``,
+        ``params``); ConfigError when a joint's model reports no current."""
+        super().__init__(**kwargs)
+        robot = self.robot
         self.default_epsilon = _positive(self._params, "epsilon_ma", DEFAULT_EPSILON_MA)
         self.ignore_s = _positive(self._params, "ignore_s", DEFAULT_IGNORE_S, zero=True)
         self._amps: dict[int, float] = {}
