@@ -201,7 +201,8 @@ class TelemetryConfig(_Section):
 
 
 class CalibrationConfig(_Section):
-    """Contact thresholds ε per leg: from a calibration file, then explicit values."""
+    """Contact thresholds ε per leg: from a calibration file, then explicit values. In the
+    detector's unit: ticks for the position detectors, mA for present-current."""
 
     file: str | None = Field(
         None, description="thresholds file written by hexa calibrate (relative to this config)"
