@@ -16,7 +16,7 @@ from typing import Any
 import yaml
 
 from hexa.errors import ConfigError
-from hexa.experiments.harness import EXPERIMENTS, configure, load, replot, run_experiment
+from hexa.experiments.harness import EXPERIMENTS, Job, configure, load, replot, run_experiments
 from hexa.experiments.runner import EXECUTORS, ProgressBar, make_executor
 
 
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     executor = make_executor(args.executor, args.jobs, args.scheduler)
     if args.rerun is not None:
         doc = load(args.rerun)
-        jobs = [(str(doc["experiment"]), doc["config"], int(doc["seed"]))]
+        jobs = [Job(str(doc["experiment"]), doc["config"], int(doc["seed"]))]
         out = Path(args.out) if args.out else Path(args.rerun).parent
     else:
         if args.name is None:
@@ -96,20 +96,21 @@ def run(args: argparse.Namespace) -> int:
             if overrides:
                 raise ConfigError("settings differ per experiment: run them one by one",
                                   field="--set")
-            jobs = [(n, configure(n, args.runs if _repeats(n) else None), args.seed)
+            jobs = [Job(n, configure(n, args.runs if _repeats(n) else None), args.seed)
                     for n in EXPERIMENTS]
         else:
-            jobs = [(args.name, configure(args.name, args.runs, overrides), args.seed)]
+            jobs = [Job(args.name, configure(args.name, args.runs, overrides), args.seed)]
         out = Path(args.out)
-    for name, config, seed in jobs:
-        start = time.monotonic()
-        path, _ = run_experiment(
-            name, out, config=config, seed=seed, executor=executor,
-            progress=ProgressBar(name), plots=not args.no_plots,
-        )
-        print(path)
-        print(f"hexa experiment {name}: {time.monotonic() - start:.1f} s on {executor.name}",
-              file=sys.stderr)
+    start = time.monotonic()
+
+    def written(path: Path, doc: dict[str, Any]) -> None:
+        print(path, flush=True)
+        print(f"hexa experiment {doc['experiment']}: written after "
+              f"{time.monotonic() - start:.1f} s on {executor.name}", file=sys.stderr)
+
+    label = jobs[0].name if len(jobs) == 1 else "all"
+    run_experiments(jobs, out, executor=executor, progress=ProgressBar(label),
+                    plots=not args.no_plots, written=written)
     return 0
 
 

@@ -14,6 +14,7 @@ from typing import Any
 
 from hexa.experiments.runner import Result, RunSpec
 from hexa.experiments.table1 import ROUGH
+from hexa.experiments.walk import walk_spec
 
 NAME = "fig5"
 DEFAULTS: dict[str, Any] = {
@@ -32,8 +33,7 @@ SIGNALS = (("roll", "roll_deg", "roll [deg]"), ("pitch", "pitch_deg", "pitch [de
 
 def plan(config: dict[str, Any], seed: int) -> list[RunSpec]:
     return [
-        RunSpec(
-            "hexa.experiments.walk:walk_run",
+        walk_spec(
             {"hexa": {**config["hexa"], "gait.t_con_ms": t_con, "gait.t_des_s": t_des},
              "limits": {"gait_cycles": config["gait_cycles"]}, "calibrate": config["calibrate"]},
             seed, f"t_con={t_con}ms t_des={t_des}s",

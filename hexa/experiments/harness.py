@@ -3,14 +3,16 @@
 An experiment is a module with:
 
 - ``NAME`` and ``DEFAULTS`` (its JSON-able config, ``runs`` among the keys when it repeats);
-- ``plan(config, seed) -> list[RunSpec]``: the pure runs to execute;
+- ``plan(config, seed) -> list[RunSpec]``: the pure runs to execute (each with its expected
+  ``cost`` for the scheduler, and what it ``needs`` run first, e.g. a calibration);
 - ``reduce(config, results) -> dict``: the figures, from the runs' results in plan order;
 - ``plot(doc, out_dir) -> list[Path]``: PNGs drawn from the written JSON alone.
 
 The JSON holds ``experiment``, ``config``, ``seed`` and the ``runs`` (label and seed of each)
 beside the reduced figures, so ``hexa experiment --rerun DIR/NAME.json`` repeats it exactly (at
 the same default physics step, recorded as ``physics_dt_s``), and nothing in it depends on which
-executor ran it or how fast.
+executor ran it, in what order, or how fast. :func:`run_experiments` runs several as one batch
+(``hexa experiment all``).
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ from __future__ import annotations
 import copy
 import importlib
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -28,7 +31,7 @@ import numpy as np
 from hexa import __version__
 from hexa.config.sim import SimConfig
 from hexa.errors import ConfigError
-from hexa.experiments.runner import Executor, InlineExecutor, Progress
+from hexa.experiments.runner import Executor, InlineExecutor, Progress, Result, RunSpec, schedule
 
 EXPERIMENTS = ("fig3", "fig4", "fig5", "table1", "sweep")
 """Every experiment, in the order ``all`` runs them."""
@@ -67,6 +70,60 @@ def configure(name: str, runs: int | None = None,
     return config
 
 
+@dataclass(frozen=True, slots=True)
+class Job:
+    """One experiment to run: its name, config and master seed."""
+
+    name: str
+    config: dict[str, Any]
+    seed: int = 0
+
+
+Written = Callable[[Path, dict[str, Any]], None]
+"""Called with the JSON's path and the document as each experiment is written."""
+
+
+def run_experiments(
+    jobs: Sequence[Job],
+    out_dir: str | Path,
+    *,
+    executor: Executor | None = None,
+    progress: Progress | None = None,
+    plots: bool = True,
+    written: Written | None = None,
+) -> list[tuple[Path, dict[str, Any]]]:
+    """Run several experiments as one batch on ``executor`` and write each
+    ``out_dir/NAME.json`` (and, with ``plots``, its PNGs) as soon as its last run is in.
+
+    All their runs share the executor's workers (:func:`~hexa.experiments.runner.schedule`:
+    the calibrations first, once each, then longest first), so one experiment's last runs do
+    not leave the others' waiting. Returns the paths and documents in ``jobs`` order."""
+    planned = [(job, module(job.name).plan(job.config, job.seed)) for job in jobs]
+    specs = [spec for _, plan in planned for spec in plan]
+    owner = [j for j, (_, plan) in enumerate(planned) for _ in plan]
+    first = [sum(len(plan) for _, plan in planned[:j]) for j in range(len(planned))]
+    results: list[dict[int, Result]] = [{} for _ in planned]
+    out: dict[int, tuple[Path, dict[str, Any]]] = {}
+
+    def finish(j: int) -> None:
+        job, plan = planned[j]
+        ordered = [results[j][i] for i in range(len(plan))]
+        path, doc = out[j] = _write(job, plan, ordered, Path(out_dir), plots)
+        if written is not None:
+            written(path, doc)
+
+    for j, (_, plan) in enumerate(planned):
+        if not plan:
+            finish(j)
+    with executor or InlineExecutor() as ex:
+        for i, result in schedule(ex, specs, progress):
+            j = owner[i]
+            results[j][i - first[j]] = result
+            if len(results[j]) == len(planned[j][1]):
+                finish(j)
+    return [out[j] for j in range(len(planned))]
+
+
 def run_experiment(
     name: str,
     out_dir: str | Path,
@@ -79,23 +136,26 @@ def run_experiment(
 ) -> tuple[Path, dict[str, Any]]:
     """Run experiment ``name`` (``config`` defaults to :func:`configure`'s), write
     ``out_dir/NAME.json`` and, with ``plots``, its PNGs; returns the path and the document."""
-    mod = module(name)
-    config = configure(name) if config is None else config
-    specs = mod.plan(config, seed)
-    results = (executor or InlineExecutor()).map(specs, progress)
+    job = Job(name, configure(name) if config is None else config, seed)
+    return run_experiments([job], out_dir, executor=executor, progress=progress,
+                           plots=plots)[0]
+
+
+def _write(job: Job, specs: list[RunSpec], results: list[Result], out: Path,
+           plots: bool) -> tuple[Path, dict[str, Any]]:
+    mod = module(job.name)
     doc: dict[str, Any] = {
-        "experiment": name,
+        "experiment": job.name,
         "hexa_version": __version__,
         # the twin's default MuJoCo step when this ran (results depend on it; not in `config`)
         "physics_dt_s": SimConfig().physics_dt,
-        "seed": seed,
-        "config": config,
+        "seed": job.seed,
+        "config": job.config,
         "runs": [{"label": s.label, "seed": s.seed} for s in specs],
     }
-    doc.update(mod.reduce(config, results))
-    out = Path(out_dir)
+    doc.update(mod.reduce(job.config, results))
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{name}.json"
+    path = out / f"{job.name}.json"
     path.write_text(dumps(doc))
     if plots:
         mod.plot(doc, out)

@@ -19,6 +19,7 @@ from typing import Any
 
 from hexa.experiments.runner import Result, RunSpec
 from hexa.experiments.table1 import ROUGH
+from hexa.experiments.walk import walk_spec
 
 NAME = "sweep"
 DEFAULTS: dict[str, Any] = {
@@ -44,8 +45,7 @@ def points(config: dict[str, Any]) -> list[tuple[str, float, float]]:
 
 def plan(config: dict[str, Any], seed: int) -> list[RunSpec]:
     return [
-        RunSpec(
-            "hexa.experiments.walk:walk_run",
+        walk_spec(
             {"hexa": {**config["hexa"], "gait.t_con_ms": t_con, "gait.t_des_s": t_des,
                       "plugins.contact_detector": detector},
              "limits": {"duration_s": config["duration_s"]}, "window_s": config["window_s"],

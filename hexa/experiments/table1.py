@@ -15,6 +15,7 @@ from typing import Any
 
 from hexa.experiments.harness import derive_seed
 from hexa.experiments.runner import Result, RunSpec
+from hexa.experiments.walk import walk_spec
 
 NAME = "table1"
 ROUGH: dict[str, Any] = {
@@ -59,8 +60,7 @@ def cell_overrides(config: dict[str, Any], t_con_ms: float, t_des_s: float) -> d
 def plan(config: dict[str, Any], seed: int) -> list[RunSpec]:
     limits = {"distance_m": config["track_m"], "duration_s": config["max_time_s"]}
     return [
-        RunSpec(
-            "hexa.experiments.walk:walk_run",
+        walk_spec(
             {"hexa": cell_overrides(config, t_con, t_des), "limits": limits,
              "window_s": config["window_s"], "calibrate": config["calibrate"]},
             derive_seed(seed, i),

@@ -20,8 +20,11 @@ With ``calibrate`` (``{"swings": N}``, optionally ``"margin": M``) the contact t
 paper's, for this setup:
 first :func:`hexa.calibration.calibrate` swings every leg freely on a twin standing on flat
 ground with the run's gait, detector, t_con and t_des (so ε does not depend on the terrain
-seed, and is computed once per setup and process), ε = median + 3 ticks (or + M) per leg; the
-walk then runs with those ``calibration.epsilon_ticks`` (reported as ``epsilon_ticks``).
+seed), ε = median + 3 ticks (or + M) per leg; the walk then runs with those
+``calibration.epsilon_ticks`` (reported as ``epsilon_ticks``). :func:`walk_spec` makes that
+calibration a run of its own (:func:`calibration_run`) that the walk ``needs``, so an experiment
+calibrates each setup once, whatever the number of walks and workers; a walk run without it
+(``epsilon_ticks`` absent from its config) calibrates itself, once per setup and process.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ import numpy as np
 
 from hexa.calibration import MARGIN_TICKS
 from hexa.errors import HexaError
+from hexa.experiments.runner import RunSpec
 
 if TYPE_CHECKING:
     from hexa.config.models import HexaConfig
@@ -64,7 +68,12 @@ def five_numbers(values: np.ndarray[Any, Any]) -> list[float]:
 
 @dataclass(slots=True)
 class _Sampler:
-    """Loop listener: trunk x/y and IMU samples, from when it is attached."""
+    """Loop listener: the twin's true trunk x/y at every tick, and every IMU sample up to the
+    last tick it saw, from when it is attached until :meth:`finish`.
+
+    The IMU ring is drained only when it is half full and at :meth:`finish` (the samples and
+    their order are those of a drain at every tick: a drain is elementwise), keeping no more
+    than what had been recorded at the last tick."""
 
     robot: Robot
     t: list[float] = field(default_factory=list)
@@ -72,18 +81,35 @@ class _Sampler:
     roll: list[np.ndarray[Any, Any]] = field(default_factory=list)
     pitch: list[np.ndarray[Any, Any]] = field(default_factory=list)
     acc_z: list[np.ndarray[Any, Any]] = field(default_factory=list)
+    _held: int = 0
+    """IMU samples in the ring at the last tick."""
 
     def __call__(self, tick: Tick) -> None:
-        backend = self.robot.backend
-        pose = backend.trunk_pose()
-        if pose is not None:
-            self.t.append(tick.time)
-            self.xy.append((pose.x, pose.y))
-        imu = backend.drain_imu()
-        if imu is not None and len(imu):
-            self.roll.append(np.degrees(imu.roll))
-            self.pitch.append(np.degrees(imu.pitch))
-            self.acc_z.append(imu.acc[:, 2].copy())
+        twin = self.robot.backend.twin
+        if twin is None:
+            return
+        world = twin.world
+        self.t.append(tick.time)
+        self.xy.append(world.trunk_xy())
+        imu = world.imu
+        held = self._held = len(imu)
+        if 2 * held >= imu.capacity:
+            self._take(held)
+
+    def finish(self) -> None:
+        """Take the IMU samples recorded up to the last tick seen."""
+        if self._held:
+            self._take(self._held)
+
+    def _take(self, count: int) -> None:
+        twin = self.robot.backend.twin
+        assert twin is not None
+        samples = twin.world.imu.drain()
+        self._held = 0
+        if count:
+            self.roll.append(np.degrees(samples.roll[:count]))
+            self.pitch.append(np.degrees(samples.pitch[:count]))
+            self.acc_z.append(samples.acc[:count, 2].copy())
 
 
 def _imu_figures(sampler: _Sampler) -> dict[str, Any]:
@@ -155,15 +181,79 @@ def calibrated_epsilon(overrides: dict[str, Any], swings: int = 1,
     return dict(_epsilon(json.dumps(shaping, sort_keys=True), swings, margin))
 
 
+def calibration_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
+    """The run :func:`walk_spec` makes of a walk's calibration: ``config`` holds the setup's
+    ``hexa`` overrides, ``swings`` and ``margin``; returns ``{"epsilon_ticks": {leg: ε}}``
+    (the seed is unused: the free swings are on flat ground)."""
+    return {"epsilon_ticks": calibrated_epsilon(dict(config["hexa"]), int(config["swings"]),
+                                                float(config["margin"]))}
+
+
+TICK_CPU_S = 5.3e-4
+"""Rough CPU time of one control tick of a walk on the twin [s] (for :func:`walk_cost`)."""
+SIM_CPU = 0.028
+"""Rough CPU time per simulated second besides the ticks: the physics [s/s]."""
+
+
+def expected_walk_s(overrides: dict[str, Any], limits: dict[str, Any]) -> float:
+    """A rough guess of a walk's simulated duration from its limits and the tripod's timing
+    (two groups a cycle, each up, forward, settle, most of t_des down, level)."""
+    def value(key: str, default: float) -> float:
+        return float(overrides.get(key, default))
+
+    params = overrides.get("gait.params") or {}
+    group_s = (value("gait.swing_up_s", 0.15) + value("gait.swing_forward_s", 0.25)
+               + float(params.get("settle_s", 0.15)) + 0.6 * value("gait.t_des_s", 0.5)
+               + value("gait.leveling_s", 0.3))
+    cycle_s = 2 * group_s
+    guesses = [float(limits["duration_s"])] if limits.get("duration_s") else []
+    if limits.get("gait_cycles"):
+        guesses.append(float(limits["gait_cycles"]) * cycle_s)
+    if limits.get("distance_m"):
+        guesses.append(float(limits["distance_m"]) / max(value("gait.stride_m", 0.04), 1e-3)
+                       * cycle_s)
+    return min(guesses) if guesses else 60.0
+
+
+def walk_cost(config: dict[str, Any]) -> float:
+    """A walk run's expected CPU time [s], roughly: what the scheduler orders runs by."""
+    overrides = config.get("hexa", {})
+    walk_s = expected_walk_s(overrides, dict(config.get("limits", {})))
+    t_con_s = float(overrides.get("gait.t_con_ms", 4.0)) / 1000.0
+    return 1.0 + walk_s * (SIM_CPU + TICK_CPU_S / t_con_s)
+
+
+def walk_spec(config: dict[str, Any], seed: int, label: str = "") -> RunSpec:
+    """The :class:`RunSpec` of :func:`walk_run` for ``config`` and ``seed``, with its cost and,
+    when it calibrates, the :func:`calibration_run` it needs."""
+    needs = None
+    calib = config.get("calibrate")
+    if calib:
+        overrides = dict(config.get("hexa", {}))
+        shaping = {k: v for k, v in overrides.items() if k.startswith(CALIBRATION_KEYS)}
+        needs = RunSpec(
+            f"{__name__}:calibration_run",
+            {"hexa": shaping, "swings": int(calib.get("swings", 1)),
+             "margin": float(calib.get("margin", MARGIN_TICKS))},
+            0, f"calibrate {label}".strip(), cost=2.0,
+        )
+    return RunSpec(f"{__name__}:walk_run", config, seed, label, cost=walk_cost(config),
+                   needs=needs)
+
+
 def walk_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
     """One walk (see the module docstring). ``config``: ``hexa`` (dotted overrides),
-    ``limits`` (``duration_s``/``distance_m``/``gait_cycles``), ``window_s`` and
-    ``calibrate`` (None, or ``{"swings": N}`` with an optional ``"margin"`` in ticks)."""
+    ``limits`` (``duration_s``/``distance_m``/``gait_cycles``), ``window_s``,
+    ``calibrate`` (None, or ``{"swings": N}`` with an optional ``"margin"`` in ticks) and
+    ``epsilon_ticks`` (that calibration's result, when it was run beforehand)."""
     from hexa.runtime import run
 
     overrides = dict(config.get("hexa", {}))
     epsilon: dict[str, float] | None = None
-    if config.get("calibrate"):
+    if config.get("calibrate") and config.get("epsilon_ticks") is not None:
+        epsilon = dict(config["epsilon_ticks"])
+        overrides["calibration.epsilon_ticks"] = epsilon
+    elif config.get("calibrate"):
         calib = config["calibrate"]
         epsilon = calibrated_epsilon(overrides, int(calib.get("swings", 1)),
                                      float(calib.get("margin", MARGIN_TICKS)))
@@ -186,6 +276,7 @@ def walk_run(config: dict[str, Any], seed: int) -> dict[str, Any]:
             reason = f"fault: {exc}"
         finally:
             remove()
+            sampler.finish()
         fell = robot.backend.fell()
         return {
             "epsilon_ticks": epsilon,

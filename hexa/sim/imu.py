@@ -62,6 +62,11 @@ class ImuBuffer:
         return int(self._state[1])
 
     @property
+    def capacity(self) -> int:
+        """Samples the ring holds before it overwrites the oldest."""
+        return len(self._rows)
+
+    @property
     def dropped(self) -> int:
         """Samples overwritten before being drained."""
         return int(self._state[2])

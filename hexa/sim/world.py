@@ -74,6 +74,8 @@ class World:
         self._pos = self.rm.tick_zero.copy()
         self._zero = self.rm.tick_zero
         self._ctrl = self.data.ctrl
+        self._trunk_xpos = self.data.xpos[self.rm.trunk_body]
+        """The trunk's row of ``xpos`` (a view: MuJoCo updates it in place)."""
         self._sensordata = self.data.sensordata
         self._gain = self.rm.tick_sign * self.law.drive_torque
         self._imu = (self.rm.imu_quat, self.rm.imu_gyro, self.rm.imu_acc)
@@ -225,6 +227,11 @@ class World:
 
     def trunk_position(self) -> F64:
         return np.array(self.data.xpos[self.rm.trunk_body])
+
+    def trunk_xy(self) -> tuple[float, float]:
+        """The trunk's x and y [m]: the first two of :meth:`trunk_position`, without an array."""
+        position = self._trunk_xpos
+        return position.item(0), position.item(1)
 
     def trunk_quat(self) -> F64:
         """Trunk orientation (w, x, y, z)."""
