@@ -99,6 +99,10 @@ class World:
             for leg, foot in zip(self.rm.legs, self.rm.foot_geoms, strict=True)
         ]
         """Per leg, its geoms other than the foot (links, servo cases)."""
+        self._leg_index = {leg: i for i, leg in enumerate(self.rm.legs)}
+        self._foot_radius = [float(self.model.geom_size[f][0]) for f in self.rm.foot_geoms]
+        self._robot_flags = [bool(v) for v in self.rm.robot_geoms]
+        """:attr:`foot_truth`'s constants: leg index, foot sphere radius, robot geom or not."""
         self.stance_ticks = self._stance_ticks()
         """Stance set points in servo order."""
         self.place(self.stance_ticks)
@@ -249,7 +253,7 @@ class World:
 
     def _ground_contacts(self) -> list[tuple[int, int]]:
         """(robot geom, ground geom) of every active contact with the ground."""
-        c, robot = self.data.contact, self.rm.robot_geoms
+        c, robot = self.data.contact, self._robot_flags
         pairs = []
         for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
             if robot[g1] != robot[g2]:
@@ -266,18 +270,19 @@ class World:
         ground geom); the gap from the bottom of its sphere down to the ground under its centre
         [m] (the terrain's height there; ≤ 0 when pressed in); and whether another part of the
         leg (its shin, a servo case) touches the ground."""
-        i = self.rm.legs.index(leg)
+        i = self._leg_index[leg]
         foot = self.rm.foot_geoms[i]
         x, y, z = self.data.geom_xpos[foot].tolist()
-        gap = z - float(self.model.geom_size[foot][0]) - self.terrain.height_at(x, y)
+        gap = z - self._foot_radius[i] - self.terrain.height_at(x, y)
         parts = self._leg_geoms[i]
-        robot = self.rm.robot_geoms
+        robot = self._robot_flags
         c = self.data.contact
         touching = other = False
         for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
-            if robot[g1] == robot[g2]:
+            r1 = robot[g1]
+            if r1 == robot[g2]:
                 continue
-            g = g1 if robot[g1] else g2
+            g = g1 if r1 else g2
             if g == foot:
                 touching = True
             elif g in parts:
