@@ -122,3 +122,39 @@ def test_progress_bar_draws_only_on_a_terminal() -> None:
 
 def test_every_experiment_is_registered() -> None:
     assert harness.EXPERIMENTS == ("fig3", "fig4", "fig5", "table1", "sweep")
+
+
+EXECUTED: list[str] = []
+
+
+def _record(config: dict[str, object], seed: int) -> dict[str, object]:
+    """A run that notes its label (what the scheduler ran, in order) and returns its config."""
+    EXECUTED.append(str(config["label"]))
+    return {"label": config["label"], "eps": config.get("eps")}
+
+
+def _calibrate(config: dict[str, object], seed: int) -> dict[str, object]:
+    EXECUTED.append(f"need {config['setup']}")
+    return {"eps": f"eps of {config['setup']}"}
+
+
+def test_each_need_runs_once_first_then_the_costliest_run_that_is_ready() -> None:
+    here = f"{__name__}:"
+    need_a = RunSpec(here + "_calibrate", {"setup": "a"}, 0)
+    need_b = RunSpec(here + "_calibrate", {"setup": "b"}, 0)
+    specs = [
+        RunSpec(here + "_record", {"label": "cheap a"}, 0, cost=1.0, needs=need_a),
+        RunSpec(here + "_record", {"label": "dear b"}, 0, cost=9.0, needs=need_b),
+        RunSpec(here + "_record", {"label": "middle"}, 0, cost=5.0),
+        RunSpec(here + "_record", {"label": "dear a"}, 0, cost=7.0, needs=need_a),
+    ]
+    EXECUTED.clear()
+    seen: list[tuple[int, int]] = []
+    results = InlineExecutor().map(specs, lambda done, total: seen.append((done, total)))
+    # a's dependents cost 8, b's 9: b's calibration first; each calibration once
+    assert EXECUTED == ["need b", "need a", "dear b", "dear a", "middle", "cheap a"]
+    assert [r["label"] for r in results] == ["cheap a", "dear b", "middle", "dear a"]
+    assert [r["eps"] for r in results] == ["eps of a", "eps of b", None, "eps of a"]
+    assert seen[-1] == (6, 6)
+    # a spec with a need executes alone the same way
+    assert execute(specs[0]) == results[0]

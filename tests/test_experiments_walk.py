@@ -42,6 +42,27 @@ def test_the_same_walk_twice_gives_the_same_figures(walked: dict[str, Any]) -> N
     assert dumps(walk_run(SHORT, 0)) == dumps(walked)
 
 
+def test_imu_figures_do_not_depend_on_when_the_ring_is_drained(walked: dict[str, Any]) -> None:
+    # a 64-sample ring is drained at every 32nd sample, the default one once at the end
+    small = walk_run({**SHORT, "hexa": {**SHORT["hexa"], "backend.sim.imu_buffer": 64}}, 0)
+    assert dumps(small) == dumps(walked)
+
+
+def test_table1_setup_is_the_shipped_rough_config() -> None:
+    from hexa.config.loader import load_config
+
+    shipped = load_config(Path(__file__).resolve().parent.parent / "config" / "sim-rough.yaml")
+    for dotted, value in table1.ROUGH.items():
+        if dotted.startswith("backend."):
+            continue
+        node: Any = shipped
+        for part in dotted.split("."):
+            node = getattr(node, part)
+        assert node == value, dotted
+    tuned = {f"gait.{k}" for k in shipped.gait.model_fields_set} - {"gait.t_con_ms", "gait.t_des_s"}
+    assert tuned <= set(table1.ROUGH), "a field config/sim-rough.yaml sets is not in ROUGH"
+
+
 def test_seed_and_overrides_reach_the_config() -> None:
     cfg = hexa_config({"gait.t_des_s": 0.75, "backend.sim.terrain.name": "mockup"}, 42)
     assert (cfg.backend.sim.seed, cfg.seed, cfg.gait.t_des_s) == (42, 42, 0.75)
