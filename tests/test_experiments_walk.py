@@ -59,8 +59,10 @@ def test_table1_setup_is_the_shipped_rough_config() -> None:
         for part in dotted.split("."):
             node = getattr(node, part)
         assert node == value, dotted
-    tuned = {f"gait.{k}" for k in shipped.gait.model_fields_set} - {"gait.t_con_ms", "gait.t_des_s"}
-    assert tuned <= set(table1.ROUGH), "a field config/sim-rough.yaml sets is not in ROUGH"
+    tuned = ({f"gait.{k}" for k in shipped.gait.model_fields_set}
+             | {f"plugins.{k}" for k in shipped.plugins.model_fields_set})
+    missing = tuned - {"gait.t_con_ms", "gait.t_des_s"} - set(table1.ROUGH)
+    assert not missing, f"config/sim-rough.yaml sets {missing}, table1.ROUGH does not"
 
 
 def test_seed_and_overrides_reach_the_config() -> None:
@@ -82,7 +84,7 @@ def test_table1_pairs_terrain_seeds_across_cells() -> None:
     assert by_cell[0] == by_cell[1] == by_cell[2] == by_cell[3]
     assert by_cell[0] == [derive_seed(7, i) for i in range(3)]
     assert {s.config["hexa"]["gait.name"] for s in specs} == {"adaptive"}
-    assert {s.config["hexa"]["plugins.contact_detector"] for s in specs} == {"position-error"}
+    assert {s.config["hexa"]["plugins.contact_detector"] for s in specs} == {"predictive"}
     assert all(s.config["calibrate"] == {"swings": 3} for s in specs)
     assert [specs[i * 3].config["hexa"]["gait.t_con_ms"] for i in range(4)] == [4, 48, 4, 48]
 

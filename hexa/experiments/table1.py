@@ -19,7 +19,8 @@ from hexa.experiments.walk import walk_spec
 
 NAME = "table1"
 ROUGH: dict[str, Any] = {
-    # the rough-terrain setup of config/sim-rough.yaml, t_con / t_des / detector aside
+    # the rough-terrain walk of config/sim-rough.yaml (its gait and plugins; t_con and t_des
+    # are each cell's): tests/test_experiments_walk.py checks that the two agree
     "gait.name": "adaptive",
     "gait.stride_m": 0.085,
     "gait.body_height_m": 0.12,
@@ -29,6 +30,7 @@ ROUGH: dict[str, Any] = {
     "gait.leveling_s": 0.1,
     "gait.params": {"order": "tripod", "reads": ["femur"], "press_ticks": 4,
                     "search_depth_m": 0.02, "reach_depth_m": 0.08, "settle_s": 0.3},
+    "plugins.contact_detector": "predictive",
     "plugins.leveler": "support-plane",
     "backend.sim.terrain.name": "mockup",
     "backend.sim.terrain.params": {"spawn_at": 0.0},
@@ -41,11 +43,9 @@ DEFAULTS: dict[str, Any] = {
     "max_time_s": 300.0,  # the adaptive tripod needs ~50-130 s of sim time for the 2.1 m
     "window_s": 5.0,
     "calibrate": {"swings": 3},
-    "hexa": {
-        **ROUGH,
-        # the paper's detector: expected = set point, ε calibrated per cell
-        "plugins.contact_detector": "position-error",
-    },
+    # the shipped walk's detector (the latency-compensated one), ε calibrated per cell the
+    # paper's way; the sweep sets the paper's position-error detector beside it
+    "hexa": dict(ROUGH),
 }
 PAPER = {  # (t_con ms, t_des s) -> (traverse time s, velocity cm/s), Table 1
     (4, 1.0): (58.6, 3.6), (48, 1.0): (62.3, 3.4), (4, 0.5): (47.3, 4.7), (48, 0.5): (83.1, 2.9),
