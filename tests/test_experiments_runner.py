@@ -86,6 +86,19 @@ def test_rerun_from_the_written_json_repeats_it_exactly(tmp_path: Path) -> None:
     assert (out / "fig3.json").read_text() == first
 
 
+def test_rerun_of_several_repeats_each_exactly_in_one_batch(tmp_path: Path) -> None:
+    fig4 = {**configure("fig4"), "t_con_ms": [16], "runs": 1, "t_des_s": 0.5, "settle_s": 0.3}
+    first = _run(tmp_path, InlineExecutor(), "a")
+    run_experiment("fig4", tmp_path / "a", config=fig4, seed=2, plots=False)
+    out = tmp_path / "b"
+    written = [str(tmp_path / "a" / f"{n}.json") for n in ("fig3", "fig4")]
+    assert main(["experiment", "--rerun", *written, "--out", str(out), "--jobs", "2",
+                 "--no-plots"]) == 0
+    assert (out / "fig3.json").read_text() == first
+    assert (out / "fig4.json").read_text() == (tmp_path / "a" / "fig4.json").read_text()
+    assert main(["experiment", "--rerun", written[0], written[0], "--out", str(out)]) == 2
+
+
 def test_cli_writes_json_and_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code = main(["experiment", "fig3", "--out", str(tmp_path), "--jobs", "1",
                  "--set", "t_des_s=0.2", "--set", "settle_s=0.1", "--seed", "5"])

@@ -1,8 +1,9 @@
 """``hexa experiment NAME --out DIR``: reproduce a figure or table of the paper on the twin.
 
 NAME is fig3, fig4, fig5, table1, sweep or all. Writes ``DIR/NAME.json`` (config, seeds and
-figures) and its PNG plots. ``--rerun DIR/NAME.json`` repeats a written experiment from its
-recorded config and seed; ``--plot DIR/NAME.json`` redraws its plots only.
+figures) and its PNG plots. ``--rerun DIR/NAME.json ...`` repeats written experiments from
+their recorded config and seed (several as one batch); ``--plot DIR/NAME.json`` redraws its
+plots only.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ def register(subparsers: Any) -> None:
                         help="override one setting of the experiment (YAML value), repeatable")
     parser.add_argument("--grid", metavar="TCON:TDES",
                         help="sweep only: t_con list [ms] and t_des list [s], e.g. 1,4,16:0.5,1")
-    parser.add_argument("--rerun", metavar="JSON", help="repeat a written experiment exactly")
+    parser.add_argument("--rerun", metavar="JSON", nargs="+", action="extend",
+                        help="repeat written experiments exactly (several: as one batch)")
     parser.add_argument("--plot", metavar="JSON", help="redraw the plots of a written experiment")
     parser.add_argument("--no-plots", action="store_true", help="write the JSON only")
     parser.set_defaults(func=run)
@@ -83,9 +85,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     executor = make_executor(args.executor, args.jobs, args.scheduler)
     if args.rerun is not None:
-        doc = load(args.rerun)
-        jobs = [Job(str(doc["experiment"]), doc["config"], int(doc["seed"]))]
-        out = Path(args.out) if args.out else Path(args.rerun).parent
+        docs = [load(path) for path in args.rerun]
+        jobs = [Job(str(doc["experiment"]), doc["config"], int(doc["seed"])) for doc in docs]
+        if len({job.name for job in jobs}) < len(jobs):
+            raise ConfigError("the same experiment twice would write one file", field="--rerun")
+        out = Path(args.out) if args.out else Path(args.rerun[0]).parent
     else:
         if args.name is None:
             raise ConfigError("name an experiment, or give --rerun/--plot", field="NAME")
