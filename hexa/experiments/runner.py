@@ -232,6 +232,7 @@ class DaskExecutor(Executor):
         self._client: Any = None
         self._cluster: Any = None
         self._futures: Any = None
+        self._slots = 1
 
     def _connect(self) -> None:
         # distributed is untyped: its calls go through Any
@@ -251,12 +252,12 @@ class DaskExecutor(Executor):
                 raise ConfigError(f"cannot reach {self.address}: {exc}",
                                   field="--scheduler") from None
         self._futures = self._client.get_executor(pure=False)
+        self._slots = max(1, int(sum(self._client.nthreads().values())))
 
     def slots(self) -> int:
         if self._client is None:
             self._connect()
-        threads = sum(self._client.nthreads().values())
-        return max(1, int(threads))
+        return self._slots
 
     def submit(self, spec: RunSpec) -> Future[Result]:
         if self._client is None:
