@@ -1,4 +1,4 @@
-"""One AX-12A shaft under its compliance law, commanded by goal positions directly.
+"""One servo shaft under its model's law, commanded by goal positions directly.
 
 :class:`FreeShaft` is the servo law of :mod:`hexa.servo.ax12` with no control-table memory and
 no bus behind it: the goal is set by a call, the shaft integrated against a nominal load
@@ -7,32 +7,40 @@ gravity and no external load — what a servo does swinging free. It is what a c
 predicts a read joint with (``hexa_plugins.detectors``, on hardware as on the twin); the
 standalone emulator's :class:`~hexa.emulator.dynamics.DynamicShaft` integrates the same law
 with the same arithmetic for servos with registers (a test holds the two to the bit).
+:class:`XFreeShaft` is the same for an X-series model (:mod:`hexa.servo.xseries`), and
+:func:`free_shaft` picks the one of a model's law.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+
+import numpy as np
 
 from hexa.config.sim import ServoModelConfig
 from hexa.protocol.control_table import AX12A
 from hexa.servo.ax12 import TICKS_PER_RAD, AX12Bank
+from hexa.servo.model import ServoModel
+from hexa.servo.table import Register
+from hexa.servo.xseries import XSeriesBank
 
 _GOAL, _TORQUE_ENABLE = AX12A["GOAL_POSITION"].address, AX12A["TORQUE_ENABLE"].address
 MAX_TICK = 1023.0
 
 
-class FreeShaft:
-    """An AX-12A at ``position`` [ticks], torque on and at rest at loop time ``start``,
-    stepped every ``dt`` with the datasheet's default compliance settings."""
+class _Shaft:
+    """What both shafts share: a shaft at ``position`` [ticks] on a nominal load inertia,
+    integrated in whole steps of ``dt`` from loop time ``start`` (back-EMF damping implicit,
+    gearbox friction, no gravity). Subclasses give the law: ``_duty`` (the duty at a
+    position, advancing the controller one step), ``_settled``, the drive torque and the
+    driven damping."""
 
-    def __init__(
-        self,
-        position: int,
-        params: ServoModelConfig | None = None,
-        *,
-        dt: float = 0.0005,
-        start: float = 0.0,
-    ) -> None:
+    _duty: Callable[[float], float]
+    _settled: Callable[[], bool]
+
+    def __init__(self, position: int, params: ServoModelConfig | None, dt: float,
+                 start: float, high: float) -> None:
         self.params = p = params or ServoModelConfig()
         self.dt = dt
         self.time = start
@@ -42,20 +50,10 @@ class FreeShaft:
         self.velocity = 0.0
         """Shaft speed [rad/s], + toward larger ticks."""
         self.inertia = p.armature + p.nominal_load_inertia
-        self.bank = AX12Bank(1, dt, p)
-        self._image = AX12A.defaults()
-        self._image[_GOAL : _GOAL + 2] = int(position).to_bytes(2, "little")
-        self._image[_TORQUE_ENABLE] = 1
-        self.bank.load(0, self._image)
-        self.bank.hold(0, self.position)
-        bank = self.bank
-        self._damping = (float(bank.damping) if bank.enabled[0] else 0.0) + p.viscous_friction
-
-    def command(self, goal: int, at: float) -> None:
-        """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
-        self.advance(at)
-        self._image[_GOAL : _GOAL + 2] = int(goal).to_bytes(2, "little")
-        self.bank.on_write(0, self._image, _GOAL, 2)
+        self._high = high
+        self._scale = dt * TICKS_PER_RAD
+        self._drive = 0.0
+        self._damping = p.viscous_friction
 
     def position_at(self, at: float) -> float:
         """Where the shaft is at loop time ``at`` [ticks] (integrated up to it)."""
@@ -69,15 +67,14 @@ class FreeShaft:
             self._integrate(steps)
 
     def _integrate(self, steps: int) -> None:
-        bank, dt, inertia = self.bank, self.dt, self.inertia
+        dt, inertia = self.dt, self.inertia
         coulomb = self.params.coulomb_friction
-        drive = bank.drive_torque
-        damping = self._damping
+        drive, damping, scale, high = self._drive, self._damping, self._scale, self._high
+        control = self._duty
         w, pos = self.velocity, self.position
-        scale = dt * TICKS_PER_RAD
         for k in range(steps):
-            duty = bank.control_one(pos)
-            if duty == 0.0 and w == 0.0 and bank.settled():
+            duty = control(pos)
+            if duty == 0.0 and w == 0.0 and self._settled():
                 self.velocity, self.position = w, pos
                 self.time += (steps - k) * dt  # at rest and undriven: it stays put
                 return
@@ -90,9 +87,106 @@ class FreeShaft:
                 moved = 0.0
             w = moved
             pos += w * scale
-            pos = min(max(pos, 0.0), MAX_TICK)
+            pos = min(max(pos, 0.0), high)
             self.time += dt
         self.velocity, self.position = w, pos
+
+
+class FreeShaft(_Shaft):
+    """An AX-12A at ``position`` [ticks], torque on and at rest at loop time ``start``,
+    stepped every ``dt`` with the datasheet's default compliance settings."""
+
+    def __init__(
+        self,
+        position: int,
+        params: ServoModelConfig | None = None,
+        *,
+        dt: float = 0.0005,
+        start: float = 0.0,
+    ) -> None:
+        super().__init__(position, params, dt, start, MAX_TICK)
+        p = self.params
+        self.bank = bank = AX12Bank(1, dt, p)
+        self._image = AX12A.defaults()
+        self._image[_GOAL : _GOAL + 2] = int(position).to_bytes(2, "little")
+        self._image[_TORQUE_ENABLE] = 1
+        bank.load(0, self._image)
+        bank.hold(0, self.position)
+        self._drive = bank.drive_torque
+        self._damping = (float(bank.damping) if bank.enabled[0] else 0.0) + p.viscous_friction
+        self._duty = bank.control_one
+        self._settled = bank.settled
+
+    def command(self, goal: int, at: float) -> None:
+        """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
+        self.advance(at)
+        self._image[_GOAL : _GOAL + 2] = int(goal).to_bytes(2, "little")
+        self.bank.on_write(0, self._image, _GOAL, 2)
+
+
+class XFreeShaft(_Shaft):
+    """An X-series servo of ``model`` (its default gains and profile) at ``position``
+    [ticks], torque on and at rest at loop time ``start``: :class:`FreeShaft`'s contract
+    under the profile and PID of :class:`~hexa.servo.xseries.XSeriesBank`.
+
+    Under the XL430-W250's default D gain the servo follows a moving set point some 90 ms
+    behind (docs/servos.md): a contact detector that expects the joint at its set point must
+    allow for that lag, one that expects it where this shaft is need not."""
+
+    def __init__(
+        self,
+        position: int,
+        model: ServoModel,
+        params: ServoModelConfig | None = None,
+        *,
+        dt: float = 0.0005,
+        start: float = 0.0,
+    ) -> None:
+        super().__init__(position, params, dt, start, float(model.max_tick))
+        p = self.params
+        self.model = model
+        self._scale = dt * model.ticks_per_rad
+        self.bank = bank = XSeriesBank(1, dt, model, supply_voltage=p.supply_voltage)
+        table = model.table
+        self._goal = table.GOAL_POSITION
+        self._image = table.defaults()
+        self._put(self._goal, int(position))
+        self._put(table.TORQUE_ENABLE, 1)
+        bank.load(0, self._image)
+        bank.hold(0, self.position)
+        self._drive = bank.drive_torque
+        self._damping = float(bank.damping) + p.viscous_friction
+        self._at = np.zeros(1)
+        self._duty = self._control
+        self._settled = bank.settled
+
+    def _put(self, reg: Register, value: int) -> None:
+        raw = reg.encode(value).to_bytes(reg.size, "little")
+        self._image[reg.address : reg.address + reg.size] = raw
+
+    def _control(self, position: float) -> float:
+        self._at[0] = position
+        return float(self.bank.control(self._at)[0])
+
+    def command(self, goal: int, at: float) -> None:
+        """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
+        self.advance(at)
+        self._put(self._goal, int(goal))
+        self.bank.on_write(0, self._image, self._goal.address, self._goal.size)
+
+
+def free_shaft(
+    model: ServoModel | None,
+    position: int,
+    params: ServoModelConfig | None = None,
+    *,
+    dt: float = 0.0005,
+    start: float = 0.0,
+) -> FreeShaft | XFreeShaft:
+    """The free shaft of ``model``'s law (``None``: the AX-12A)."""
+    if model is not None and model.law == "x_pid":
+        return XFreeShaft(position, model, params, dt=dt, start=start)
+    return FreeShaft(position, params, dt=dt, start=start)
 
 
 def _sign(x: float) -> float:
