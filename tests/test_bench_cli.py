@@ -71,8 +71,10 @@ def test_bench_cycle_json_on_a_given_port(link: str, capsys: pytest.CaptureFixtu
     f = _json(["bench", "cycle", "--gait", "pentapod", "--count", "10", "--port", link], capsys)
     assert f["wire_floor_us"] == pytest.approx(330.0)
     assert f["ratio"] == pytest.approx(f["t_con_us"] / f["wire_floor_us"])
-    # a step whose READ failed on a loaded machine is counted in failures, not timed
-    assert f["count"] + f["failures"] == 10 and f["t_con_p99_us"] >= f["t_con_us"] > 0
+    # a step whose READ failed on a loaded machine is counted in failures (warm-up steps too),
+    # not timed
+    assert 0 < f["count"] <= 10 <= f["count"] + f["failures"]
+    assert f["t_con_p99_us"] >= f["t_con_us"] > 0
     for master in ("bare", "bare_async"):  # the reference masters ran in the same blocks
         _reference_figures(f, master, "t_con_us", "ratio")
     assert f["bus_wait"] == "sleep" and set(f["modes"]) == {"sleep", "spin", "hybrid"}
