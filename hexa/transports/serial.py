@@ -275,13 +275,7 @@ class SerialTransport(Transport):
                 finally:
                     timer.cancel()
                     receiver.waiter = None
-        data = receiver.buffer
-        if data:
-            receiver.buffer = b""
-            return data
-        if receiver.lost:
-            self._live()
-        return b""
+        return self._take(receiver)
 
     def poll(self) -> bytes:
         """What :meth:`read` returns with a deadline already passed, after reading the
@@ -292,6 +286,11 @@ class SerialTransport(Transport):
         assert receiver is not None
         if not receiver.buffer:
             self._read_now(receiver)
+        return self._take(receiver)
+
+    def _take(self, receiver: _Receiver) -> bytes:
+        """What ``receiver`` holds, emptied; raises (:meth:`_live`) when the port was lost
+        with nothing left to hand over."""
         data = receiver.buffer
         if data:
             receiver.buffer = b""
