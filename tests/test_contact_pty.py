@@ -84,12 +84,6 @@ def air_link(tmp_path: Path) -> Iterator[str]:
         proc.wait(timeout=10)
 
 
-@pytest.mark.xfail(
-    reason="known, issue 13: over a pty on a loaded 2-core machine (load >= 3) the twin-"
-    "calibrated eps of 3 ticks is crossed 1-6 times in 6 s: late reply deliveries and a "
-    "starved emulator process put the read off the detector's model by 3-6 ticks",
-    strict=False,
-)
 def test_a_robot_held_in_the_air_strikes_nothing(air_link: str, tmp_path: Path) -> None:
     summary, events = _run(air_link, tmp_path, 6.0)
     assert summary["backend"] == "serial" and "contact" not in summary

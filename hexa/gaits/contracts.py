@@ -92,6 +92,11 @@ class SwingDownStep:
     present: Mapping[str, Mapping[int, int]] = field(default_factory=dict)
     """The other present registers read with the positions (:attr:`Tick.present`: what the
     run's detector asks for in ``registers``), by name, of the joints asked for."""
+    tick_read_at: Mapping[int, float] = field(default_factory=dict)
+    """Loop time every status packet of the tick had arrived, by servo id — the whole
+    :attr:`Tick.read_at`: other legs' reads and the watchdog's liveness reads too. Not this
+    step's to judge, but it says when each of this step's READ requests can have gone out
+    (after the reply before it: the line is half duplex)."""
 
     @classmethod
     def of_tick(
@@ -100,15 +105,17 @@ class SwingDownStep:
     ) -> SwingDownStep:
         """Step ``k`` as ``tick`` did it, with the readings (and their times) of ``reads``
         alone: other joints read in the same tick (the watchdog's liveness reads, another
-        leg's) are not this swing-down's to judge."""
+        leg's) are not this swing-down's to judge; their arrival times go to
+        :attr:`tick_read_at`."""
         read, at = tick.positions, tick.read_at
         positions = {i: read[i] for i in reads if i in read} if read else {}
         times = {i: at[i] for i in positions if i in at} if positions and at else {}
-        if not tick.present:
-            return cls(swing, k, set_points, positions, tick.time, tick.written_at, times)
-        present = {name: {i: values[i] for i in positions if i in values}
-                   for name, values in tick.present.items()}
-        return cls(swing, k, set_points, positions, tick.time, tick.written_at, times, present)
+        present: Mapping[str, Mapping[int, int]] = {}
+        if tick.present:
+            present = {name: {i: values[i] for i in positions if i in values}
+                       for name, values in tick.present.items()}
+        return cls(swing, k, set_points, positions, tick.time, tick.written_at, times, present,
+                   at)
 
     @property
     def leg(self) -> str:

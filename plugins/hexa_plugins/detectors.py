@@ -13,10 +13,13 @@ about proportional to its load (hexa/servo/ax12.py).
   point staircase, each set point applied when the tick's SYNC WRITE had reached the servo and
   the position sampled when the servo answered its READ — both from the tick's real timing
   (:attr:`~hexa.runtime.control_loop.Tick.written_at`, ``read_at``), whatever else shared the
-  tick — the latency compensation of the paper's earlier work. It fires when the joint lags the
-  model by more than ε in the swing-down's direction (the ground holds a foot back; a joint
-  ahead of the model is a mismatch, never a strike). Free-swing errors no longer grow with Δθ,
-  so a small ε works at long t_con too.
+  tick — the latency compensation of the paper's earlier work. Those times bound each instant
+  only within a window (a UART holding the write, a reply the host took late): the read is
+  compared with the nearest of the model's positions over that window, which has no width
+  where every transaction takes its wire time (:meth:`PredictiveDetector.expected`). It fires
+  when the joint lags the model by more than ε in the swing-down's direction (the ground
+  holds a foot back; a joint ahead of the model is a mismatch, never a strike). Free-swing
+  errors no longer grow with Δθ, so a small ε works at long t_con too.
 
 Both judge only the joints they asked for (:meth:`PositionErrorDetector.reads`): others read in
 the same tick (the watchdog's liveness READs) are not theirs.
@@ -35,7 +38,9 @@ absorption while it is behind, default 0.5; both only while under ¾ ε).
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 from hexa.bus.timing import sampled_at
@@ -46,7 +51,7 @@ from hexa.events import FootStrike
 from hexa.gaits import SwingDown, SwingDownStep
 from hexa.gaits.feasibility import READ_REPLY_BYTES, READ_REQUEST_BYTES, step_budget
 from hexa.hookspecs import Factory, hookimpl
-from hexa.servo.free_shaft import free_shaft
+from hexa.servo.free_shaft import FreeShaft, XFreeShaft, free_shaft
 from hexa.servo.model import ServoModel
 
 if TYPE_CHECKING:
@@ -58,6 +63,9 @@ DEFAULT_IGNORE_S = 0.012
 DEFAULT_TRACK = 0.1
 DEFAULT_TRACK_S = 0.5
 FIELD = "gait.params.detector"
+WINDOW_RESOLUTION_S = 1e-6
+"""A window of an instant narrower than this is taken as the instant (timer rounding; the
+model integrates in steps of ``dt_s``)."""
 
 
 class _HasEpsilon(Protocol):
@@ -252,14 +260,67 @@ class PredictiveDetector(PositionErrorDetector):
         reads = {sid: budget.write_s + i * one + request for i, sid in enumerate(ids)}
         return budget.write_s, reads
 
+    def window(self, step: SwingDownStep, write: float) -> _Window | None:
+        """How late this step's set points can have reached the servos, and how early each
+        read joint can have answered, from the tick's real timing (loop time [s]).
+
+        The line is half duplex and every request queues behind the bytes before it: the
+        tick's first READ request followed its SYNC WRITE, so the write had landed by the
+        time that first reply says its servo sampled, less the request's wire time; and each
+        READ request went out after the tick's write and after the status packet before it
+        had arrived — any servo's, other legs' and the watchdog's liveness reads included
+        (:attr:`~hexa.gaits.SwingDownStep.tick_read_at`) — its servo sampling as the request
+        ended. ``None`` without that timing: no write time, or replies that arrived
+        together (a group read, one arrival for all)."""
+        if step.written_at is None or not step.read_at:
+            return None
+        arrivals = step.tick_read_at or step.read_at
+        if len(set(arrivals.values())) < len(arrivals):
+            return None
+        request = READ_REQUEST_BYTES * 10 / self.baudrate
+        first = sampled_at(min(arrivals.values()), READ_REPLY_BYTES, self.baudrate,
+                           self.return_delay_s)
+        earliest = {}
+        for sid, arrival in step.read_at.items():
+            sent = write
+            for at in arrivals.values():
+                if sent < at < arrival:
+                    sent = at
+            earliest[sid] = sent + request
+        return _Window(max(write, first - request), earliest)
+
     def expected(self, step: SwingDownStep, index: int) -> float:
+        """Where the model puts joint ``index`` when its servo answered the READ.
+
+        The tick's timing bounds both instants the prediction depends on (:meth:`window`):
+        the set points landed between the SYNC WRITE's end (:meth:`instants`) and the latest
+        instant the tick's first READ allows, and the servo sampled between the earliest
+        instant its request can have ended and its reply's arrival less the return delay and
+        the reply's wire time. A write a UART still held, a reply the host took late (its
+        event loop, a USB adapter, a loaded machine), a servo that heard a request late — each
+        widens the window; where every transaction takes its wire time (the twin), it has no
+        width. The model is run at both ends — every set point at its earliest and sampled
+        at the latest, every set point at its latest and sampled at the earliest — and the
+        read compared with the nearest position between the two: a read in that span is
+        where the servo was at an instant it can have answered at."""
         model = self._models.get(step.leg)
         sid = step.swing.servo_ids[index]
         if model is None or sid not in model.read_ids:
             return super().expected(step, index)
         write, reads = self.instants(step)
-        model.command(step.k, step.set_points, write)
-        return model.position(sid, reads.get(sid, write)) + model.bias[sid]
+        latest = reads.get(sid, write)
+        window = self.window(step, write)
+        late_write = write if window is None else window.write
+        model.command(step.k, step.set_points, write, late_write)
+        bias = model.bias[sid]
+        read = step.positions.get(sid)
+        first = latest if window is None else min(window.earliest.get(sid, latest), latest)
+        if read is None or (model.late is None and latest - first <= WINDOW_RESOLUTION_S):
+            return model.position(sid, latest) + bias
+        least = model.least(sid, first)  # first: the model integrates forward only
+        most = model.position(sid, latest)
+        low, high = min(least, most), max(least, most)
+        return min(max(read - bias, low), high) + bias
 
     def errors(self, step: SwingDownStep) -> list[tuple[int, float, float, float]]:
         """(servo id, read, expected, lag) of each read joint, the lag being how far the read
@@ -295,6 +356,16 @@ class PredictiveDetector(PositionErrorDetector):
         return out
 
 
+@dataclass(frozen=True, slots=True)
+class _Window:
+    """What a step's real timing leaves open (:meth:`PredictiveDetector.window`)."""
+
+    write: float
+    """The latest loop time the step's set points can have reached the servos [s]."""
+    earliest: Mapping[int, float]
+    """The earliest loop time each read joint can have sampled its position, by id [s]."""
+
+
 class _SwingModel:
     """Each read joint's servo law (:func:`~hexa.servo.free_shaft.free_shaft` of its model:
     the AX-12A's compliance, the X series' profile and PID) over one swing-down, fed its set
@@ -313,6 +384,13 @@ class _SwingModel:
             for sid in self.read_ids
         }
         self.commanded = 0
+        self.late: dict[int, FreeShaft | XFreeShaft] | None = None
+        """The shafts fed every set point at the latest instant it can have landed
+        (:meth:`PredictiveDetector.window`); ``None`` while that was the earliest."""
+        self._landing: dict[int, int] = {}
+        """The late model's set points of the step commanded last, not yet landed, by id."""
+        self._landing_at = swing.start_time
+        """When they land [s]."""
         self.start_lag: dict[int, float] = {}
         """Lag of each joint at the first judged step when above ¾ ε, else 0 [ticks]: not the
         ground's (:meth:`PredictiveDetector.errors`)."""
@@ -320,16 +398,45 @@ class _SwingModel:
         """Offset of each joint from the model [ticks], tracked
         (:meth:`PredictiveDetector.track`)."""
 
-    def command(self, k: int, set_points: tuple[int, ...], at: float) -> None:
-        """Step ``k``'s set points reach the servos at loop time ``at`` (once per step)."""
+    def command(self, k: int, set_points: tuple[int, ...], at: float, late_at: float) -> None:
+        """Step ``k``'s set points reach the servos at loop time ``at`` at the earliest,
+        ``late_at`` at the latest (once per step). The model of the latest landings is
+        forked from the earliest's the first time the two differ; its set points land as
+        :meth:`least` reads it (or, at the latest, as the next step is commanded)."""
         if k <= self.commanded:
             return
         self.commanded = k
+        late = self.late
+        if late is None and late_at - at > WINDOW_RESOLUTION_S:
+            self.late = late = copy.deepcopy(self.shafts)
+        if late is not None:
+            for sid in self._landing:
+                late[sid].command(self._landing[sid], self._landing_at)
+            self._landing = {sid: int(set_points[self.joint[sid]]) for sid in self.read_ids}
+            self._landing_at = late_at
         for sid, shaft in self.shafts.items():
             shaft.command(int(set_points[self.joint[sid]]), at)
 
     def position(self, sid: int, at: float) -> float:
+        """Joint ``sid`` at loop time ``at``, every set point applied at its earliest."""
         return self.shafts[sid].position_at(at)
+
+    def least(self, sid: int, at: float) -> float:
+        """Joint ``sid`` at loop time ``at``, every set point applied at its latest: this
+        step's not yet when ``at`` comes before it can have landed (the models integrate
+        forward only, so each joint is read here before its set point lands)."""
+        if self.late is None:
+            return self.shafts[sid].position_at(at)
+        shaft = self.late[sid]
+        goal = self._landing.pop(sid, None)
+        if goal is None:
+            return shaft.position_at(at)
+        if at < self._landing_at:
+            position = shaft.position_at(at)
+            shaft.command(goal, self._landing_at)
+            return position
+        shaft.command(goal, self._landing_at)
+        return shaft.position_at(at)
 
 
 def _positive(params: Mapping[str, Any], key: str, default: float, *, zero: bool = False) -> float:
