@@ -14,9 +14,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hexa.emulator import parse_ids
-from hexa.emulator.chain import Reply, ServoChain
+from hexa.emulator.chain import ServoChain
 from hexa.emulator.dynamics import DynamicShaft, dynamic_chain
 from hexa.emulator.framing import Frame, InstructionParser
+from hexa.emulator.line import Reply
 from hexa.emulator.registers import RegisterFile
 from hexa.emulator.servo import EmulatedServo
 from hexa.emulator.shaft import MAX_TICKS_PER_S

@@ -12,7 +12,8 @@ import threading
 import time
 from typing import TextIO
 
-from hexa.emulator.chain import BAUD_TOLERANCE, parse_ids
+from hexa.emulator.chain import parse_ids
+from hexa.emulator.line import BAUD_TOLERANCE
 from hexa.errors import ConfigError
 from hexa.protocol.control_table import baud_from_register, register_from_baud
 

@@ -23,9 +23,10 @@ from hexa.cli.common import (
     id_ranges,
     live_options,
 )
-from hexa.emulator.chain import BAUD_TOLERANCE, Line, ServoChain
+from hexa.emulator.chain import ServoChain
 from hexa.emulator.chain2 import Protocol2Chain
 from hexa.emulator.faults import cli_faults
+from hexa.emulator.line import BAUD_TOLERANCE, Line
 from hexa.emulator.pty import PtyEmulator
 from hexa.errors import ConfigError
 from hexa.servo.model import ServoModel

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from hexa.emulator.chain import Reply, ReplyFaults, ServoChain, parse_ids
+from hexa.emulator.chain import ReplyFaults, ServoChain, parse_ids
 from hexa.emulator.framing import Frame, InstructionParser
+from hexa.emulator.line import Reply
 from hexa.emulator.servo import EmulatedServo
 from hexa.emulator.shaft import MAX_TICKS_PER_S, KinematicShaft, ShaftModel
 

@@ -7,11 +7,11 @@ emulator sleeps it), so the chain itself never reads a clock: every call passes 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sized
-from dataclasses import dataclass
+from collections.abc import Iterable
 from typing import Any, Protocol
 
 from hexa.emulator.framing import Frame, InstructionParser
+from hexa.emulator.line import Reply, ServoLine
 from hexa.emulator.registers import RegisterFile
 from hexa.emulator.servo import EmulatedServo, Identity, StaleAlarms
 from hexa.emulator.shaft import KinematicShaft, ShaftModel
@@ -21,42 +21,8 @@ from hexa.protocol.packet import BROADCAST_ID
 
 GOAL_ADDRESS = AX12A.GOAL_POSITION.address
 """Goal Position; a SYNC WRITE of it (2 bytes) or of it and Moving Speed (4) is the usual."""
-BITS_PER_BYTE = 10
-"""8N1: start bit, eight data bits, stop bit."""
-BAUD_TOLERANCE = 0.03
-"""A servo understands the line when its baud rate is within 3 % of the line's."""
 _SYNC_WRITE = int(Instruction.SYNC_WRITE)
 _READ = int(Instruction.READ)
-
-
-@dataclass(frozen=True, slots=True)
-class Reply:
-    """A status packet one servo puts on the line ``delay_s`` after the request ended."""
-
-    delay_s: float
-    data: bytes
-    servo_id: int = -1
-    """Who sent it (the id it answered as)."""
-
-
-class Line(Protocol):
-    """What serves a line of emulated servos to a master (the pty emulator, the loopback
-    transport): :class:`ServoChain` (Protocol 1.0) and
-    :class:`~hexa.emulator.chain2.Protocol2Chain` (Protocol 2.0)."""
-
-    @property
-    def baudrate(self) -> int: ...
-    @property
-    def byte_time_s(self) -> float: ...
-    @property
-    def parser(self) -> Sized:
-        """The instruction parser (its length: bytes of a partial packet waiting)."""
-
-    @property
-    def ids(self) -> list[int]: ...
-
-    def receive(self, data: bytes, now: float) -> list[Reply]:
-        """The replies to request bytes whose last byte arrived at ``now``."""
 
 
 class ReplyFaults(Protocol):
@@ -134,7 +100,7 @@ class _Index:
                 self.take_goals = getattr(shaft, "take_goal_positions", None)
 
 
-class ServoChain:
+class ServoChain(ServoLine[EmulatedServo]):
     """Servos on one line at ``baudrate``: feed request bytes, get replies.
 
     Each frame is decoded once and handed only to the servos it concerns: the listeners
@@ -142,23 +108,13 @@ class ServoChain:
     """
 
     def __init__(self, servos: Iterable[EmulatedServo], baudrate: int = 1_000_000) -> None:
-        self._servos = list(servos)
-        self._baudrate = baudrate
-        self._byte_time_s = BITS_PER_BYTE / baudrate
+        super().__init__(servos, baudrate)
         self.faults: ReplyFaults | None = None
         """Consulted per reply when set (see :class:`ReplyFaults`)."""
         self.parser = InstructionParser()
         self._index: _Index | None = None
 
-    @property
-    def baudrate(self) -> int:
-        """The line's rate; servos at another rate do not hear it."""
-        return self._baudrate
-
-    @baudrate.setter
-    def baudrate(self, value: int) -> None:
-        self._baudrate = value
-        self._byte_time_s = BITS_PER_BYTE / value
+    def _membership_changed(self) -> None:
         self._index = None
 
     @classmethod
@@ -171,36 +127,6 @@ class ServoChain:
             servo.set("BAUD_RATE", register_from_baud(baudrate))
         KinematicShaft(servos)
         return cls(servos, baudrate)
-
-    @property
-    def servos(self) -> list[EmulatedServo]:
-        return list(self._servos)
-
-    @property
-    def ids(self) -> list[int]:
-        """Current ids of the servos on the chain, ascending (ids change with ID writes)."""
-        return sorted(s.id for s in self._servos)
-
-    @property
-    def byte_time_s(self) -> float:
-        """Time one byte occupies the wire at the line's baud rate."""
-        return self._byte_time_s
-
-    def servo(self, servo_id: int) -> EmulatedServo:
-        """The servo currently answering to ``servo_id``; ``KeyError`` if none."""
-        for s in self._servos:
-            if s.id == servo_id:
-                return s
-        raise KeyError(f"no servo with id {servo_id} on the chain")
-
-    def add(self, servo: EmulatedServo) -> None:
-        """Plug one more servo into the chain."""
-        self._servos.append(servo)
-        self._index = None
-
-    def listening(self, servo: EmulatedServo) -> bool:
-        """Whether ``servo`` decodes the line (its baud rate matches the line's)."""
-        return abs(servo.baudrate - self.baudrate) <= BAUD_TOLERANCE * self.baudrate
 
     def receive(self, data: bytes, now: float) -> list[Reply]:
         """Feed request bytes whose last byte finished arriving at ``now``; return the replies

@@ -18,8 +18,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
-from hexa.emulator.chain import BAUD_TOLERANCE, BITS_PER_BYTE, Reply
 from hexa.emulator.framing import INTER_BYTE_TIMEOUT_S
+from hexa.emulator.line import Reply, ServoLine
 from hexa.emulator.xseries import DATA_LENGTH, INSTRUCTION_ERROR, XSeriesServo
 from hexa.protocol import packet2 as p2
 from hexa.protocol.instructions import Instruction
@@ -33,16 +33,14 @@ _READS = (Instruction.SYNC_READ, Instruction.FAST_SYNC_READ, Instruction.BULK_RE
           Instruction.FAST_BULK_READ)
 
 
-class Protocol2Chain:
+class Protocol2Chain(ServoLine[XSeriesServo]):
     """X-series servos on one Protocol 2.0 line at ``baudrate``: feed request bytes, get
     replies."""
 
     protocol = 2
 
     def __init__(self, servos: Iterable[XSeriesServo], baudrate: int = 57_600) -> None:
-        self._servos = list(servos)
-        self._baudrate = baudrate
-        self._byte_time_s = BITS_PER_BYTE / baudrate
+        super().__init__(servos, baudrate)
         self.parser = p2.Packet2Parser(status=False)
         self._last: float | None = None
         self.faults: Protocol2Faults | None = None
@@ -63,40 +61,6 @@ class Protocol2Chain:
         servos = [XSeriesServo(i, table, rates, firmware=firmware, baudrate=baudrate,
                                position=position) for i in ids]
         return cls(servos, baudrate)
-
-    @property
-    def baudrate(self) -> int:
-        return self._baudrate
-
-    @baudrate.setter
-    def baudrate(self, value: int) -> None:
-        self._baudrate = value
-        self._byte_time_s = BITS_PER_BYTE / value
-
-    @property
-    def byte_time_s(self) -> float:
-        return self._byte_time_s
-
-    @property
-    def servos(self) -> list[XSeriesServo]:
-        return list(self._servos)
-
-    @property
-    def ids(self) -> list[int]:
-        return sorted(s.id for s in self._servos)
-
-    def servo(self, servo_id: int) -> XSeriesServo:
-        """The servo answering to ``servo_id``; ``KeyError`` if none."""
-        for s in self._servos:
-            if s.id == servo_id:
-                return s
-        raise KeyError(f"no servo with id {servo_id} on the chain")
-
-    def add(self, servo: XSeriesServo) -> None:
-        self._servos.append(servo)
-
-    def listening(self, servo: XSeriesServo) -> bool:
-        return abs(servo.baudrate - self._baudrate) <= BAUD_TOLERANCE * self._baudrate
 
     # -- the line -----------------------------------------------------------------------------
 

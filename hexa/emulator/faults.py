@@ -19,10 +19,11 @@ from __future__ import annotations
 import time
 from typing import overload
 
-from hexa.emulator.chain import Reply, ServoChain
+from hexa.emulator.chain import ServoChain
 from hexa.emulator.chain2 import Protocol2Chain
 from hexa.emulator.faults2 import Protocol2Faults
 from hexa.emulator.framing import Frame
+from hexa.emulator.line import Reply
 from hexa.emulator.servo import HARDWARE_ERRORS, EmulatedServo
 from hexa.errors import ConfigError
 from hexa.faults import FaultInjector, FaultSpec, InjectedFaults

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from hexa.emulator.chain import Reply
+from hexa.emulator.line import Reply
 from hexa.faults import FaultInjector, InjectedFaults, TimedFault
 
 if TYPE_CHECKING:

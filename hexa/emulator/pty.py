@@ -18,7 +18,7 @@ import os
 import select
 import time
 
-from hexa.emulator.chain import Line
+from hexa.emulator.line import Line
 from hexa.emulator.pty_device import PtyDevice
 
 _SPIN_S = 0.00015

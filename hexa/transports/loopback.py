@@ -15,7 +15,8 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from hexa.emulator.chain import Line, ServoChain, parse_ids
+from hexa.emulator.chain import ServoChain, parse_ids
+from hexa.emulator.line import Line
 from hexa.errors import ConfigError, TransportError
 from hexa.transports.base import Transport
 
