@@ -16,9 +16,7 @@ import asyncio
 import contextlib
 import json
 import math
-import signal
 import sys
-from collections.abc import Callable
 from typing import Any, TextIO
 
 from hexa import clock
@@ -30,6 +28,7 @@ from hexa.cli.common import (
     live_options,
     transport_overrides,
 )
+from hexa.cli.walk_session import stop_on_signals, summary_text
 from hexa.errors import ConfigError
 from hexa.runtime.control_loop import Tick
 from hexa.runtime.robot import Robot, WalkLimits
@@ -118,54 +117,6 @@ class Progress:
             self.stream.flush()
 
 
-def _signals(
-    robot: Robot, task: asyncio.Task[Any], received: list[int]
-) -> Callable[[], None]:
-    """First SIGINT/SIGTERM: stop after the current step; second: stop at once. Each signal
-    number is appended to ``received`` (the exit code is 128 + the first one)."""
-    loop = asyncio.get_running_loop()
-
-    def handler(signum: int) -> None:
-        received.append(signum)
-        if len(received) == 1:
-            robot.request_stop()
-        else:
-            task.cancel()
-
-    installed = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        try:
-            loop.add_signal_handler(sig, handler, int(sig))
-            installed.append(sig)
-        except (NotImplementedError, RuntimeError, ValueError):  # not the main thread
-            pass
-
-    def remove() -> None:
-        for sig in installed:
-            loop.remove_signal_handler(sig)
-
-    return remove
-
-
-def _human(summary: RunSummary) -> str:
-    d = summary.as_dict()
-    lines = [f"{summary.gait} on {summary.backend}: {summary.reason}"
-             + (f" ({summary.message})" if summary.message else "")]
-    for key in ("distance_m", "speed_cm_s", "yaw_deg", "gait_cycles", "foot_strikes", "fell",
-                "t_con_ms", "ticks", "overruns", "t_con_held", "sim_time_s", "wall_time_s"):
-        lines.append(f"  {key:14} {d[key]}")
-    contact = summary.contact
-    if contact is not None:  # the twin's truth (absent on hardware)
-        lines.append(
-            f"  contact        {contact['true']} true, {contact['false']} false, "
-            f"{contact['missed']} missed; delay median {contact['delay_ms_median']} ms, "
-            f"p95 {contact['delay_ms_p95']} ms"
-        )
-    bus = summary.bus
-    lines.append("  bus            " + ", ".join(f"{k} {v}" for k, v in bus.items()))
-    return "\n".join(lines)
-
-
 def run(args: argparse.Namespace) -> int:
     overrides = {**_duration(args.duration), **transport_overrides(args)}
     if args.bus_wait is not None:
@@ -177,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
     async def main(robot: Robot) -> RunSummary:
         task = asyncio.current_task()
         assert task is not None
-        remove = _signals(robot, task, received)
+        remove = stop_on_signals(robot, task, received)
         view = None
         if live is not None:
             from hexa.live import serve_live
@@ -206,7 +157,7 @@ def run(args: argparse.Namespace) -> int:
         main, args.config, port=args.port, overrides=overrides, telemetry=args.telemetry,
         realtime=args.realtime or args.ros or live is not None,  # a live view: real time
     )
-    print(json.dumps(summary.as_dict()) if args.json else _human(summary))
+    print(json.dumps(summary.as_dict()) if args.json else summary_text(summary))
     if summary.t_con_held is False and summary.t_con_ms is not None:
         print(f"hexa run: t_con not held: median period {summary.t_con_ms:.2f} ms, "
               f"{summary.overruns} overruns in {summary.ticks} ticks (docs/performance.md)",

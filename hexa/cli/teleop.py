@@ -28,7 +28,7 @@ from hexa.cli.common import (
     live_options,
     transport_overrides,
 )
-from hexa.cli.run import _human, _signals
+from hexa.cli.walk_session import stop_on_signals, summary_text
 from hexa.errors import ConfigError
 from hexa.runtime.control_loop import Tick
 from hexa.runtime.robot import Robot, WalkLimits
@@ -139,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
     async def main(robot: Robot) -> RunSummary:
         task = asyncio.current_task()
         assert task is not None
-        remove = _signals(robot, task, received)
+        remove = stop_on_signals(robot, task, received)
         robot.set_velocity()  # standing still until told otherwise
         view = None
         if live is not None:
@@ -179,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
 
     summary = run_robot(main, args.config, port=args.port, overrides=overrides,
                         telemetry=args.telemetry, realtime=True)
-    print(json.dumps(summary.as_dict()) if args.json else _human(summary))
+    print(json.dumps(summary.as_dict()) if args.json else summary_text(summary))
     if summary.reason in ("fault", "fell") and summary.message:
         print(f"hexa teleop: {summary.message}", file=sys.stderr)
     if received:
