@@ -135,3 +135,29 @@ def test_cancel_mid_swing_on_the_twin_leaves_no_task() -> None:
     leftover, z = run(main, FLAT)
     assert leftover == 0
     assert z > 0.02 and not math.isnan(z)
+
+
+ROUGH = FLAT.parent / "sim-rough.yaml"
+
+
+@pytest.mark.parametrize("roll", [-0.12, 0.12])
+def test_a_trunk_left_tilted_by_its_leveler_stands_down_square_on_its_feet(roll: float) -> None:
+    # The support-plane leveler leaves the trunk parallel to the footholds; the mock-up's
+    # geometry stands at 0.12 m, its stance near the legs' reach. Stand-down squares the feet
+    # on that plane, each on its stance point in the trunk frame.
+    from hexa.gaits import move_body
+    from hexa.kinematics import BodyPose
+
+    async def main(robot: Robot) -> tuple[float, float]:
+        await robot.stand_up()
+        ctx = robot.context
+        body = ctx.odometry.body
+        with ctx.joints.owned("test", ctx.joints.ids):
+            await move_body(ctx, "test", BodyPose(body.x, body.y, body.z, roll, 0.0, 0.0), 1.0)
+        await robot.stand_down()
+        state = await robot.body_state()
+        assert state.trunk is not None
+        return state.trunk.z, robot.odometry.body.roll
+
+    z, left_roll = run(main, ROUGH, overrides={"backend.sim.terrain.name": "flat"})
+    assert 0.02 < z < 0.09 and left_roll == 0.0  # seated, level

@@ -121,30 +121,45 @@ async def settle_feet(
     ctx: GaitContext, groups: Sequence[Sequence[str]], *, lift_m: float, tolerance_m: float = 0.005
 ) -> None:
     """Bring every foot back under its nominal stance point, group after group (lift, over,
-    down), so a robot stopped mid-stride stands square. Lifted feet are lowered first."""
+    down), so a robot stopped mid-stride stands square. Lifted feet are lowered first.
+
+    Heights are taken in the trunk's frame, the body height below it: a trunk left parallel
+    to a sloping support plane (the ``support-plane`` leveler) squares its feet on that plane,
+    each at the very point it stood on in the nominal stance — which it reached standing up —
+    rather than on a world-level plane a tilt can put beyond the leg's reach."""
     body = ctx.odometry.body
-    ground = body.z - ctx.body_height
+    height = ctx.body_height
+
+    def at(x: float, y: float, above_m: float = 0.0) -> Vec3:
+        """The world point at (x, y) in the trunk frame, ``above_m`` over the foot plane."""
+        return body.to_world((x, y, above_m - height))
+
     with ctx.joints.owned(OWNER, ctx.joints.ids):
-        feet = ctx.odometry.feet
-        lifted = {leg: (p[0], p[1], ground) for leg, p in feet.items() if p[2] > ground + 1e-3}
+        feet = {leg: body.to_trunk(p) for leg, p in ctx.odometry.feet.items()}
+        lifted = {leg: at(p[0], p[1]) for leg, p in feet.items() if p[2] > 1e-3 - height}
         if lifted:
             await move_feet(ctx, OWNER, lifted, POSTURE_S / 2)
     for group in groups:
-        targets: dict[str, Vec3] = {}
+        stance: dict[str, tuple[float, float]] = {}
         for leg in group:
-            x, y, _ = body.to_world(ctx.odometry.stance_trunk[leg])
+            sx, sy, _ = ctx.odometry.stance_trunk[leg]
+            x, y, _ = at(sx, sy)
             fx, fy, _ = ctx.odometry.foot(leg)
             if (x - fx) ** 2 + (y - fy) ** 2 > tolerance_m**2:
-                targets[leg] = (x, y, ground)
-        if not targets:
+                stance[leg] = (sx, sy)
+        if not stance:
             continue
-        await sway(ctx, list(targets))  # over the other feet first, if they need it
+        await sway(ctx, list(stance))  # over the other feet first, if they need it
         with ctx.joints.owned(OWNER, ctx.joints.ids):
-            up = {leg: (*ctx.odometry.foot(leg)[:2], ground + lift_m) for leg in targets}
+            up = {}
+            for leg in stance:
+                fx, fy, _ = body.to_trunk(ctx.odometry.foot(leg))
+                up[leg] = at(fx, fy, lift_m)
             await move_feet(ctx, OWNER, up, POSTURE_S / 4)
-            await move_feet(ctx, OWNER, {k: (v[0], v[1], ground + lift_m)
-                                         for k, v in targets.items()}, POSTURE_S / 4)
-            await move_feet(ctx, OWNER, targets, POSTURE_S / 4)
+            await move_feet(ctx, OWNER, {leg: at(*xy, lift_m) for leg, xy in stance.items()},
+                            POSTURE_S / 4)
+            await move_feet(ctx, OWNER, {leg: at(*xy) for leg, xy in stance.items()},
+                            POSTURE_S / 4)
     if ctx.odometry.body != body:  # swayed: back over the squared feet
         with ctx.joints.owned(OWNER, ctx.joints.ids):
             await move_body(ctx, OWNER, body, POSTURE_S / 2)
