@@ -101,6 +101,33 @@ async def test_bytes_both_ways_on_a_pty_despite_refused_tuning(
         assert await transport.read(loop.time() + 0.01) == b""
 
 
+async def test_a_held_write_goes_out_with_the_next_one_or_on_the_next_iteration(
+    pty: Pty, serial_cls: type[SerialTransport]
+) -> None:
+    # a SYNC WRITE left queued (write_soon) and the READ written behind it: one write to the
+    # driver; held alone, it is written by the loop's next iteration, or at close
+    sent: list[bytes] = []
+
+    class Counting(serial_cls):  # type: ignore[valid-type,misc]
+        def _send(self, data: bytes) -> None:
+            sent.append(bytes(data))
+            super()._send(data)
+
+    master = pty.master
+    async with Counting(pty.path) as transport:
+        transport.write_soon(b"sync")
+        transport.write(b"read")
+        assert sent == [b"syncread"]
+        assert await _master_read(master, 8) == b"syncread"
+        transport.write_soon(b"alone")
+        assert sent == [b"syncread"]
+        await asyncio.sleep(0)
+        assert sent == [b"syncread", b"alone"]
+        assert await _master_read(master, 5) == b"alone"
+        transport.write_soon(b"closing")
+    assert sent[-1] == b"closing"
+
+
 async def test_vanished_port_fails_the_pending_read(
     pty: Pty, serial_cls: type[SerialTransport]
 ) -> None:

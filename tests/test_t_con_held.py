@@ -13,7 +13,7 @@ import yaml
 from hexa.cli.main import main
 from hexa.errors import ConfigError
 from hexa.gaits.feasibility import check_t_con, step_budget
-from hexa.runtime.period import period_held
+from hexa.runtime.period import DurationEstimate, period_held
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
@@ -88,3 +88,19 @@ def test_period_held_is_the_issue_s_bar() -> None:
     assert period_held(0.004, 0.00409, 1000, 0) is False
     assert period_held(0.004, 0.004, 1000, 11) is False
     assert period_held(0.004, None, 0, 0) is None
+
+
+def test_a_duration_estimate_bounds_a_jittery_duration_above_its_mean() -> None:
+    # what a tick plans a spare READ with: a steady READ is bounded by itself, a jittery one
+    # by its mean plus four mean deviations, above most samples
+    steady = DurationEstimate()
+    assert steady.bound is None
+    for _ in range(50):
+        steady.add(0.8e-3)
+    assert steady.bound == pytest.approx(0.8e-3)
+    jittery = DurationEstimate()
+    samples = [0.8e-3, 1.2e-3] * 50
+    for s in samples:
+        jittery.add(s)
+    assert jittery.mean is not None and 0.8e-3 < jittery.mean < 1.2e-3
+    assert jittery.bound is not None and jittery.bound > 1.2e-3

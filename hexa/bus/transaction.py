@@ -339,7 +339,10 @@ class TransactionRunner(abc.ABC):
             self._quiet = False
         if len(parser):
             parser.clear()
-        transport.write(packet)
+        if txn.reply_id is None and transport.queues_writes and not self.echo:
+            transport.write_soon(packet)  # left queued: the next request goes with it
+        else:
+            transport.write(packet)
         start = loop.time()
         queued = self._queued_until
         if queued > start:  # it goes on the wire once the queued bytes are out

@@ -22,8 +22,10 @@ commanded before that call are written by that same tick. So one swing-down step
 
 Reads asked for as *spare* (``next_tick(spare=ids)``: the safety watchdog's liveness READs) are
 made only where the tick has room for them: before each, the loop predicts from its measured
-READ durations and the host's work between ticks whether it and the tick's remaining reads still
-end before the next deadline, and skips it otherwise. A tick on a slow port then keeps its period
+READ durations and the host's work between ticks — each as a running mean plus four mean
+deviations (:class:`~hexa.runtime.period.DurationEstimate`), so a slow reply or a busy host
+seldom exceeds it — whether it and the tick's remaining reads still end before the next
+deadline, and skips it otherwise. A tick on a slow port then keeps its period
 and the watchdog's rotation waits; where every tick has room (the twin) all are read.
 
 A read that fails after the bus's retries is left out of ``Tick.positions``, counted, and
@@ -48,6 +50,7 @@ from hexa.errors import BusTimeout, CorruptReply, ProtocolError, SafeStop
 from hexa.events import EventBus, Fault, FaultKind
 from hexa.protocol.control_table import Register
 from hexa.runtime.joints import JointTable
+from hexa.runtime.period import DurationEstimate
 
 _log = log.get_logger(__name__)
 TickListener = Callable[["Tick"], None]
@@ -62,9 +65,6 @@ def _yield() -> Generator[None, None, None]:
 
 MAX_BLOCK = 32
 """Most bytes read per servo with ``present_registers`` (position and the others)."""
-ESTIMATE_WEIGHT = 0.1
-"""Weight of a new sample in the loop's running estimates of a READ and of the host's work
-between ticks (exponential averages)."""
 MAX_PERIOD_SAMPLES = 100_000
 """Achieved periods kept for the median (a 4 ms loop fills this in 400 s, then decimates)."""
 
@@ -172,13 +172,13 @@ class ControlLoop:
         self._waiters: list[asyncio.Future[Tick]] = []
         self._reads: set[int] = set()
         self._spare: set[int] = set()
-        self._read_s: float | None = None
-        """Running estimate of one READ on this bus [s] (``None`` before one was timed)."""
-        self._first_read_s: float | None = None
+        self._read_s = DurationEstimate()
+        """How long one READ takes on this bus."""
+        self._first_read_s = DurationEstimate()
         """The same for the first READ after a SYNC WRITE (a UART still sending the write
         delays it)."""
-        self._host_s = 0.0
-        """Running estimate of the host's work between a tick's end and the next one [s]."""
+        self._host_s = DurationEstimate()
+        """How long the host works between a tick's end and the next one."""
         self._finished: float | None = None
         self.spare_skipped = 0
         """Spare reads left out because the tick had no room for them."""
@@ -369,7 +369,7 @@ class ControlLoop:
                 t = loop.time()
                 finished = self._finished
                 if finished is not None:  # the woken coroutines' work since the last tick
-                    self._host_s += ESTIMATE_WEIGHT * (t - finished - self._host_s)
+                    self._host_s.add(t - finished)
                 deadline = ticker.next_deadline(t)
                 if deadline is not None:
                     delay = deadline - t
@@ -463,7 +463,6 @@ class ControlLoop:
         left = len(reads)
         first = written_at is not None
         before = now()
-        weight = ESTIMATE_WEIGHT
         for sid in order:
             if sid in spare:
                 if not self._room_for(left, first, before, end_by):
@@ -482,16 +481,11 @@ class ControlLoop:
                 missed.pop(sid, None)
             self.reads += 1
             at = now()  # clock.now(), on the loop it runs on: the reply has just arrived
-            took = at - before
             if first:
-                estimate = self._first_read_s
-                self._first_read_s = took if estimate is None else estimate + weight * (
-                    took - estimate)
+                self._first_read_s.add(at - before)
                 first = False
             else:
-                estimate = self._read_s
-                self._read_s = took if estimate is None else estimate + weight * (
-                    took - estimate)
+                self._read_s.add(at - before)
             before = at
             record(sid, value, at)
             positions[sid] = value
@@ -562,12 +556,13 @@ class ControlLoop:
     def _room_for(self, must_left: int, first: bool, now: float, end_by: float) -> bool:
         """Whether a spare READ now and the ``must_left`` reads after it end, with the host's
         work between ticks, before ``end_by``; ``first``: it follows the tick's SYNC WRITE.
+        Each duration counts at its :attr:`~hexa.runtime.period.DurationEstimate.bound`.
         Before any READ was timed there is room."""
-        read_s = self._read_s
-        first_s = self._first_read_s if first else read_s
+        read_s = self._read_s.bound
+        first_s = self._first_read_s.bound if first else read_s
         if read_s is None or first_s is None:
             return True
-        return now + first_s + must_left * read_s + self._host_s <= end_by
+        return now + first_s + must_left * read_s + (self._host_s.bound or 0.0) <= end_by
 
     async def _read_group(
         self, ids: list[int], reg: Register, read_at: dict[int, float]

@@ -28,6 +28,42 @@ OVERRUN_SHARE = 0.01
 """At most this share of the ticks may overrun."""
 CHECK_AFTER_S = 1.0
 """Ticks measured before the early verdict [s of t_con]."""
+MEAN_WEIGHT = 0.1
+"""Weight of a new sample in a :class:`DurationEstimate`'s mean."""
+DEVIATION_WEIGHT = 0.25
+"""... and in its mean deviation."""
+DEVIATIONS = 4.0
+"""Mean deviations above the mean that :attr:`DurationEstimate.bound` allows for."""
+
+
+class DurationEstimate:
+    """A running estimate of how long something on this machine takes (a READ, the host's
+    work between ticks): exponential averages of the duration and of its deviation from that
+    mean, as TCP estimates a round trip. :attr:`bound` (the mean plus :data:`DEVIATIONS`
+    deviations) is what a tick plans with: a mean alone is exceeded by half the samples, so a
+    plan made on it overruns whenever the port or the host is slower than usual."""
+
+    __slots__ = ("deviation", "mean")
+
+    def __init__(self) -> None:
+        self.mean: float | None = None
+        """``None`` before the first sample."""
+        self.deviation = 0.0
+
+    def add(self, seconds: float) -> None:
+        mean = self.mean
+        if mean is None:
+            self.mean = seconds
+            return
+        error = seconds - mean
+        self.mean = mean + MEAN_WEIGHT * error
+        self.deviation += DEVIATION_WEIGHT * (abs(error) - self.deviation)
+
+    @property
+    def bound(self) -> float | None:
+        """What a sample seldom exceeds [s]; ``None`` before the first."""
+        mean = self.mean
+        return None if mean is None else mean + DEVIATIONS * self.deviation
 
 
 def period_held(t_con_s: float, median_s: float | None, ticks: int, overruns: int) -> bool | None:

@@ -43,6 +43,13 @@ class Transport(abc.ABC):
     def write(self, data: bytes) -> None:
         """Queue ``data`` for the wire without blocking."""
 
+    def write_soon(self, data: bytes) -> None:
+        """Queue ``data`` for the wire by the event loop's next iteration, in one write with
+        whatever is written before then: for a request no reply comes to (a SYNC WRITE left
+        queued), which the next request usually follows at once — one system call (one USB
+        transfer) for both. By default it is :meth:`write`."""
+        self.write(data)
+
     @abc.abstractmethod
     async def read(self, deadline: float) -> bytes:
         """Bytes received so far, waiting until at least one arrives or ``deadline`` passes

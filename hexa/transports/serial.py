@@ -124,6 +124,8 @@ class SerialTransport(Transport):
         self._loop: asyncio.AbstractEventLoop | None = None
         self._receiver: _Receiver | None = None
         self._pending_out = bytearray()
+        self._held = b""
+        """Bytes :meth:`write_soon` holds until the loop's next iteration."""
         self._empty_reads = 0
 
     @property
@@ -147,6 +149,7 @@ class SerialTransport(Transport):
         self._serial, self._fd, self._loop = port, fd, loop
         self._receiver = _Receiver()
         self._pending_out = bytearray()
+        self._held = b""
         self._empty_reads = 0
         self._tune(port)
         loop.add_reader(fd, self._on_readable)
@@ -218,6 +221,7 @@ class SerialTransport(Transport):
             attempt("DTR", lambda: setattr(port, "dtr", self.dtr))
 
     async def close(self) -> None:
+        self._release()
         port, self._serial = self._serial, None
         receiver, self._receiver = self._receiver, None
         if port is not None:
@@ -242,6 +246,34 @@ class SerialTransport(Transport):
         return receiver
 
     def write(self, data: bytes) -> None:
+        held = self._held
+        if held:
+            self._held = b""
+            data = held + data
+        self._send(data)
+
+    def write_soon(self, data: bytes) -> None:
+        """:meth:`write` of ``data`` held until the loop's next iteration, unless a write
+        before then takes it along (:meth:`Transport.write_soon`)."""
+        self._live()
+        if not self._held:
+            loop = self._loop
+            assert loop is not None
+            loop.call_soon(self._release)
+        self._held += data
+
+    def _release(self) -> None:
+        """Write what :meth:`write_soon` held, if no write took it along; a port lost since is
+        said by its next use."""
+        held = self._held
+        if held:
+            self._held = b""
+            with contextlib.suppress(TransportError):
+                self._send(held)
+
+    def _send(self, data: bytes) -> None:
+        """Hand ``data`` to the driver (a remainder it will not take at once to the loop's
+        writer callback)."""
         self._live()
         if self._pending_out:
             self._pending_out += data

@@ -70,12 +70,14 @@ class PyserialAsyncioTransport(SerialTransport):
             raise TransportError(f"cannot open: {exc}", port=self.port) from None
         self._asyncio = transport
         self._serial = transport.serial
+        self._loop = loop
         self._receiver = receiver
         self._tune(transport.serial)
         if self._detect_latency:
             self.latency_s = ftdi_latency_s(self.port) or 0.0
 
     async def close(self) -> None:
+        self._release()
         transport, self._asyncio = self._asyncio, None
         receiver, self._receiver = self._receiver, None
         self._serial = None
@@ -101,7 +103,7 @@ class PyserialAsyncioTransport(SerialTransport):
         if data:
             receiver.data_received(data)
 
-    def write(self, data: bytes) -> None:
+    def _send(self, data: bytes) -> None:
         self._live()
         assert self._asyncio is not None
         self._asyncio.write(data)
