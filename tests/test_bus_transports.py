@@ -102,30 +102,56 @@ async def test_bytes_both_ways_on_a_pty_despite_refused_tuning(
 
 
 async def test_a_held_write_goes_out_with_the_next_one_or_on_the_next_iteration(
-    pty: Pty, serial_cls: type[SerialTransport]
+    pty: Pty, serial_cls: type[SerialTransport], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # a SYNC WRITE left queued (write_soon) and the READ written behind it: one write to the
-    # driver; held alone, it is written by the loop's next iteration, or at close
+    # driver (on the lean path; pyserial-asyncio's writer callback gathers its own); held
+    # alone, it is written by the loop's next iteration, or at close
     sent: list[bytes] = []
+    write = os.write
 
-    class Counting(serial_cls):  # type: ignore[valid-type,misc]
-        def _send(self, data: bytes) -> None:
-            sent.append(bytes(data))
-            super()._send(data)
+    def counting(fd: int, data: bytes) -> int:
+        sent.append(bytes(data))
+        return write(fd, data)
 
+    lean = serial_cls is SerialTransport
     master = pty.master
-    async with Counting(pty.path) as transport:
+    async with serial_cls(pty.path) as transport:
+        monkeypatch.setattr(os, "write", counting)
         transport.write_soon(b"sync")
         transport.write(b"read")
-        assert sent == [b"syncread"]
+        if lean:
+            assert sent == [b"syncread"]
         assert await _master_read(master, 8) == b"syncread"
         transport.write_soon(b"alone")
-        assert sent == [b"syncread"]
+        if lean:
+            assert sent == [b"syncread"]
         await asyncio.sleep(0)
-        assert sent == [b"syncread", b"alone"]
+        if lean:
+            assert sent == [b"syncread", b"alone"]
         assert await _master_read(master, 5) == b"alone"
         transport.write_soon(b"closing")
-    assert sent[-1] == b"closing"
+    assert await _master_read(master, 7) == b"closing"
+
+
+async def test_a_read_ends_at_its_own_deadline_whatever_came_before(
+    pty: Pty, serial_cls: type[SerialTransport]
+) -> None:
+    # the transport keeps one deadline timer armed across reads: a read answered early leaves
+    # it armed, and the next read still ends at its own deadline, later or earlier
+    master = pty.master
+    async with serial_cls(pty.path) as transport:
+        loop = asyncio.get_running_loop()
+        os.write(master, b"a")
+        assert await transport.read(loop.time() + 0.02) == b"a"
+        t1 = loop.time()
+        assert await transport.read(t1 + 0.05) == b""  # past the timer armed for 0.02
+        assert loop.time() >= t1 + 0.05
+        os.write(master, b"b")
+        assert await transport.read(loop.time() + 5.0) == b"b"
+        t2 = loop.time()
+        assert await transport.read(t2 + 0.01) == b""  # before the timer armed for 5 s
+        assert t2 + 0.01 <= loop.time() < t2 + 4.0
 
 
 async def test_vanished_port_fails_the_pending_read(

@@ -154,3 +154,17 @@ def test_the_protocol_role_offers_both_codecs() -> None:
     assert {"1", "2"} <= set(pm.names("protocol"))
     assert pm.create("protocol", "2") is PROTOCOL2
     assert pm.create("protocol", "1") is PROTOCOL1
+
+
+def test_a_whole_packet_sums_to_the_checksum_constant_exactly_when_its_checksum_holds() -> None:
+    # the usual-reply check sums the whole packet instead of slicing its body out
+    import random
+
+    from hexa.protocol.packet import checksum, checksum_holds
+
+    rng = random.Random(19)
+    for _ in range(2000):
+        body = bytes(rng.randrange(256) for _ in range(rng.randrange(2, 10)))
+        last = rng.choice([checksum(body), rng.randrange(256)])
+        packet = b"\xff\xff" + body + bytes((last,))
+        assert checksum_holds(packet) == (checksum(body) == last)

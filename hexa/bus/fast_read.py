@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from hexa import log as hexa_log
 from hexa.bus.client import BusOperations, raise_for_error
+from hexa.bus.stats import LATENCY_BATCH
 from hexa.bus.transaction import Transaction
 from hexa.errors import TransportError
 from hexa.protocol.control_table import Register
@@ -80,7 +81,6 @@ class FastRead:
         try:
             rec = bus._rec
             rec.transactions += 1
-            t0 = loop.time()
             # _write_attempt, inline (on a quiet line the parser is empty: _clear_input)
             transport, parser = bus._transport, bus._parser
             if not bus._quiet or bus._late or transport.drop_buffered():
@@ -88,32 +88,40 @@ class FastRead:
                 if len(parser):
                     parser.clear()
             bus._quiet = False
+            t0 = start = loop.time()  # the attempt starts as its request is written
             transport.write(packet)
-            start = loop.time()
             queued = bus._queued_until
             if queued > start:  # it goes on the wire once the queued bytes are out
                 start = queued
             bus._attempt_start = start
             rec.bytes_tx += len(packet)
-            corrupt_before = parser.corrupt
             deadline = start + timeout
             written = True
             wait = bus._wait
             if wait is None:
-                data = await transport.read(deadline)
+                if transport.has_read_waiter:  # transport.read(deadline), without its coroutine
+                    waiter = transport.read_waiter(deadline)
+                    if waiter is not None:
+                        await waiter
+                    data = transport.take()
+                else:
+                    data = await transport.read(deadline)
             else:
                 window_end = bus._reply_window_end(start, len(packet), servo_id, count)
                 data = await wait.read(transport, loop.time(), window_end, deadline)
             reply = codec.usual_reply(data, servo_id, count)  # the parser was just cleared
             if reply is None:  # anything but the usual reply: _execute takes it from here
-                txn = _on_wire(packet, servo_id, count, t0, timeout, deadline, corrupt_before)
+                txn = _on_wire(packet, servo_id, count, t0, timeout, deadline, parser.corrupt)
                 status = await bus._execute(txn, loop, data)
                 assert status is not None
                 code, params = status.code, status.params
             else:
                 bus._quiet = True
                 rec.bytes_rx += len(data)
-                rec.latency.add(loop.time() - t0)
+                latencies = rec.latencies
+                latencies.append(loop.time() - t0)
+                if len(latencies) >= LATENCY_BATCH:
+                    rec.fold()
                 code, params = reply
                 bus._last_error[servo_id] = code
                 if code:
@@ -124,7 +132,8 @@ class FastRead:
         except asyncio.CancelledError:
             if written:  # it reached the wire: the actor finishes it
                 if txn is None:
-                    txn = _on_wire(packet, servo_id, count, t0, timeout, deadline, corrupt_before)
+                    txn = _on_wire(packet, servo_id, count, t0, timeout, deadline,
+                                   bus._parser.corrupt)
                 bus._queue.appendleft(txn)
             raise
         except TransportError as exc:
@@ -145,7 +154,8 @@ def _on_wire(
     corrupt_before: int,
 ) -> Transaction:
     """The Transaction of a READ whose first attempt is on the wire, as ``_write_attempt``
-    leaves it (no echo)."""
+    leaves it (no echo); ``corrupt_before``: the parser's corrupt count, which nothing fed
+    since the write."""
     txn = Transaction(None, packet, servo_id, count, None, None, False)
     txn.t0 = t0
     txn.timeout_s = timeout

@@ -138,14 +138,25 @@ class BusStats:
         }
 
 
+LATENCY_BATCH = 1024
+"""Latencies a :class:`StatsRecorder` keeps in :attr:`StatsRecorder.latencies` before it
+counts them into its histogram."""
+
+
 class StatsRecorder:
-    """The actor's live, mutable counters."""
+    """The actor's live, mutable counters.
+
+    A latency goes into :attr:`latency` (``latency.add``) or, on the idle-bus READ, is appended
+    to :attr:`latencies`, which :meth:`fold` counts into the histogram once
+    :data:`LATENCY_BATCH` have gathered and before every :meth:`snapshot` (a list append a
+    READ instead of a bucket search)."""
 
     __slots__ = (
         "bytes_rx",
         "bytes_tx",
         "corrupt",
         "failures",
+        "latencies",
         "latency",
         "retries",
         "servo_errors",
@@ -159,8 +170,19 @@ class StatsRecorder:
         self.timeouts = self.corrupt = self.retries = self.failures = 0
         self.wrong_id = self.servo_errors = 0
         self.latency = LatencyHistogram()
+        self.latencies: list[float] = []
+        """Latencies [s] not yet counted in :attr:`latency`."""
+
+    def fold(self) -> None:
+        """Count :attr:`latencies` into the histogram."""
+        add = self.latency.add
+        for seconds in self.latencies:
+            add(seconds)
+        self.latencies.clear()
 
     def snapshot(self) -> BusStats:
+        if self.latencies:
+            self.fold()
         return BusStats(
             transactions=self.transactions,
             bytes_tx=self.bytes_tx,

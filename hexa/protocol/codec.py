@@ -22,6 +22,9 @@ from hexa.protocol.errors import decode_error, decode_error2
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import Packet
 
+_HEADER1 = p1.HEADER
+_checksum_holds1 = p1.checksum_holds
+
 SYNC_READ, FAST_SYNC_READ, BULK_READ, BULK_WRITE, REBOOT = (
     "sync_read", "fast_sync_read", "bulk_read", "bulk_write", "reboot")
 """Names of the instructions a codec may lack (:attr:`Codec.supports`)."""
@@ -246,8 +249,8 @@ class Protocol1(Codec):
             or data[1] != 0xFF
             or data[2] != servo_id
             or data[3] != n_params + 2
-            or data.find(p1.HEADER, 2) >= 0  # a packet could start inside: the parser's call
-            or p1.checksum(data[2:-1]) != data[-1]
+            or data.find(_HEADER1, 2) >= 0  # a packet could start inside: the parser's call
+            or not _checksum_holds1(data)
         ):
             return None
         return data[4], data[5:-1]

@@ -25,6 +25,17 @@ def checksum(body: bytes | bytearray) -> int:
     return ~sum(body) & 0xFF
 
 
+WHOLE_PACKET_SUM = (0xFF + 0xFF + 0xFF) & 0xFF
+"""The low byte of the sum of every byte of a packet whose checksum holds: the two header bytes,
+then the body and its checksum, which add up to 0xFF."""
+
+
+def checksum_holds(packet: bytes | bytearray) -> bool:
+    """Whether a whole packet (header to checksum) carries the checksum of its body: what
+    ``checksum(packet[2:-1]) == packet[-1]`` says, without the slice."""
+    return sum(packet) & 0xFF == WHOLE_PACKET_SUM
+
+
 def _frame(servo_id: int, code: int, params: bytes | bytearray) -> bytes:
     if not 0 <= servo_id <= 0xFE:
         raise ValueError(f"servo id {servo_id} outside 0..254")

@@ -7,6 +7,7 @@ wall clock and in the twin's virtual time.
 from __future__ import annotations
 
 import abc
+import asyncio
 from typing import Any, Protocol
 
 
@@ -30,6 +31,8 @@ class Transport(abc.ABC):
     can_poll: bool = False
     """True when :meth:`poll` reads the port without the event loop (a spinning reply wait,
     :mod:`hexa.bus.wait`, needs it)."""
+    has_read_waiter: bool = False
+    """True when :meth:`read_waiter` and :meth:`take` offer :meth:`read` in two halves."""
 
     @abc.abstractmethod
     async def open(self) -> None:
@@ -54,6 +57,20 @@ class Transport(abc.ABC):
     async def read(self, deadline: float) -> bytes:
         """Bytes received so far, waiting until at least one arrives or ``deadline`` passes
         (then ``b""``). Raises :class:`hexa.errors.TransportError` if the link is gone."""
+
+    def read_waiter(self, deadline: float) -> asyncio.Future[None] | None:
+        """The first half of :meth:`read` for a caller that awaits the future itself (the
+        bus's READ on an idle line: no coroutine a reply): ``None`` when :meth:`read` would
+        return at once (bytes in, or ``deadline`` passed), else a future done when it would;
+        then :meth:`take` returns what :meth:`read` would have. Cancelling the future is
+        harmless. Only where :attr:`has_read_waiter`."""
+        raise NotImplementedError(f"{type(self).__name__} has no read waiter")
+
+    def take(self) -> bytes:
+        """The second half of :meth:`read` (after :meth:`read_waiter`): the bytes received
+        so far, ``b""`` when none; raises :class:`hexa.errors.TransportError` if the link is
+        gone with nothing left to hand over."""
+        raise NotImplementedError(f"{type(self).__name__} has no read waiter")
 
     def poll(self) -> bytes:
         """Bytes received so far, read from the port at once without waiting (``b""`` when

@@ -68,11 +68,6 @@ class _Receiver:
             waiter.set_result(None)
 
 
-def _expire(waiter: asyncio.Future[None]) -> None:
-    if not waiter.done():
-        waiter.set_result(None)
-
-
 def ftdi_latency_s(port: str) -> float | None:
     """The FTDI latency timer of ``port`` in seconds (from sysfs), if it has one."""
     name = os.path.basename(os.path.realpath(port))
@@ -95,6 +90,7 @@ class SerialTransport(Transport):
 
     queues_writes = True  # the UART (or the pty) sends queued bytes in order
     can_poll = True
+    has_read_waiter = True
 
     def __init__(
         self,
@@ -126,6 +122,11 @@ class SerialTransport(Transport):
         self._pending_out = bytearray()
         self._held = b""
         """Bytes :meth:`write_soon` holds until the loop's next iteration."""
+        self._timer: asyncio.TimerHandle | None = None
+        """The deadline timer of :meth:`read_waiter`, due at ``_timer_at``."""
+        self._timer_at = 0.0
+        self._deadline = 0.0
+        """The deadline of the pending read waiter."""
         self._empty_reads = 0
 
     @property
@@ -181,7 +182,11 @@ class SerialTransport(Transport):
                 self._lose(None)
             return
         self._empty_reads = 0
-        receiver.data_received(data)
+        buffered = receiver.buffer  # receiver.data_received(data), inline
+        receiver.buffer = buffered + data if buffered else data
+        waiter = receiver.waiter
+        if waiter is not None and not waiter.done():
+            waiter.set_result(None)
 
     def _on_writable(self) -> None:
         try:
@@ -222,6 +227,9 @@ class SerialTransport(Transport):
 
     async def close(self) -> None:
         self._release()
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
         port, self._serial = self._serial, None
         receiver, self._receiver = self._receiver, None
         if port is not None:
@@ -250,7 +258,16 @@ class SerialTransport(Transport):
         if held:
             self._held = b""
             data = held + data
-        self._send(data)
+        receiver = self._receiver
+        if receiver is None or receiver.lost or self._pending_out or self._fd < 0:
+            self._send(data)  # raises, queues behind a remainder, or goes through pyserial
+            return
+        try:  # _send's usual case, inline: the driver takes it all at once
+            n = os.write(self._fd, data)
+        except (BlockingIOError, OSError):
+            n = 0
+        if n < len(data):
+            self._send(data[n:])
 
     def write_soon(self, data: bytes) -> None:
         """:meth:`write` of ``data`` held until the loop's next iteration, unless a write
@@ -292,22 +309,71 @@ class SerialTransport(Transport):
             self._loop.add_writer(self._fd, self._on_writable)
 
     async def read(self, deadline: float) -> bytes:
+        waiter = self.read_waiter(deadline)
+        if waiter is not None:
+            try:
+                await waiter
+            except asyncio.CancelledError:
+                self._disarm()
+                raise
+        return self.take()
+
+    def read_waiter(self, deadline: float) -> asyncio.Future[None] | None:
+        """See :meth:`Transport.read_waiter`. The deadline rides on one timer the transport
+        keeps armed: a waiter whose deadline is no earlier than the timer's keeps it (when it
+        fires early, it is armed again for the waiter's own deadline), so a reply that comes
+        in time costs no timer of its own."""
         receiver = self._receiver
         if receiver is None or (receiver.lost and not receiver.buffer):
             self._live()
         assert receiver is not None
-        if not receiver.buffer:
-            loop = asyncio.get_running_loop()
-            if loop.time() < deadline:
-                waiter = loop.create_future()
-                receiver.waiter = waiter
-                timer = loop.call_at(deadline, _expire, waiter)
-                try:
-                    await waiter
-                finally:
-                    timer.cancel()
-                    receiver.waiter = None
+        if receiver.buffer:
+            return None
+        loop = self._loop
+        assert loop is not None
+        if loop.time() >= deadline:
+            return None
+        waiter = receiver.waiter = loop.create_future()
+        self._deadline = deadline
+        if self._timer is None or self._timer_at > deadline:
+            if self._timer is not None:
+                self._timer.cancel()
+            self._timer_at = deadline
+            self._timer = loop.call_at(deadline, self._on_deadline)
+        return waiter
+
+    def _on_deadline(self) -> None:
+        """The transport's timer: the waiter's deadline has come (its read returns), or it
+        fired for an earlier one (armed again for the waiter's)."""
+        self._timer = None
+        receiver = self._receiver
+        waiter = receiver.waiter if receiver is not None else None
+        if waiter is None or waiter.done():
+            return
+        if self._timer_at >= self._deadline:
+            waiter.set_result(None)
+            return
+        loop = self._loop
+        assert loop is not None
+        self._timer_at = self._deadline
+        self._timer = loop.call_at(self._deadline, self._on_deadline)
+
+    def take(self) -> bytes:
+        receiver = self._receiver
+        if receiver is None:
+            self._live()
+        assert receiver is not None
+        receiver.waiter = None  # the timer stays armed for the next waiter
+        data = receiver.buffer  # self._take(receiver), inline
+        if data:
+            receiver.buffer = b""
+            return data
         return self._take(receiver)
+
+    def _disarm(self) -> None:
+        """Forget the read waiter (its reader went away); the timer finds none."""
+        if self._receiver is not None:
+            self._receiver.waiter = None
 
     def poll(self) -> bytes:
         """What :meth:`read` returns with a deadline already passed, after reading the

@@ -78,6 +78,9 @@ class PyserialAsyncioTransport(SerialTransport):
 
     async def close(self) -> None:
         self._release()
+        if self._timer is not None:
+            self._timer.cancel()
+            self._timer = None
         transport, self._asyncio = self._asyncio, None
         receiver, self._receiver = self._receiver, None
         self._serial = None
