@@ -8,8 +8,11 @@ bus's timeouts, and the load average before and after. The emulator is normally 
 answers on its own processor: its lateness on a loaded machine is then not counted against the
 master).
 
+``--return-delay-us N`` walks a copy of the config with ``bus.return_delay_us: N`` (what ``hexa
+run`` writes to the servos at start; ``hexa doctor --fix`` sets 0).
+
 Usage: ``.venv/bin/python benchmarks/bench_t_con.py [--config config/sim-rough.yaml]
-[--duration 30] [--rounds 3] [--fifo-emulator]``.
+[--duration 30] [--rounds 3] [--fifo-emulator] [--return-delay-us 0]``.
 """
 
 from __future__ import annotations
@@ -17,42 +20,27 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-from hexa.bench import machine
-from hexa.bench.emulator import prioritise
+import yaml
+
+from hexa.bench import machine, pty_emulator
 
 HEXA = [sys.executable, "-m", "hexa.cli.main"]
 
 
 def one_round(config: str, duration: float, fifo: bool) -> dict[str, object]:
     """One ``hexa run`` against a fresh ``hexa emulate``; what its summary says of the period."""
-    with tempfile.TemporaryDirectory(prefix="hexa-tcon-") as tmp:
-        link = str(Path(tmp) / "link")
-        emulator = subprocess.Popen([*HEXA, "emulate", "--link", link, "--ids", "1-18"],
-                                    stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-        try:
-            assert emulator.stdout is not None
-            emulator.stdout.readline()
-            scheduling = prioritise(emulator.pid) if fifo else "normal"
-            load0 = os.getloadavg()[0]
-            run = subprocess.run([*HEXA, "run", config, "--port", link, "--duration",
-                                  str(duration), "--json"], capture_output=True, text=True,
-                                 timeout=duration * 4 + 120)
-            load1 = os.getloadavg()[0]
-        finally:
-            emulator.send_signal(signal.SIGINT)
-            try:
-                emulator.wait(5)
-            except subprocess.TimeoutExpired:
-                emulator.kill()
-                emulator.wait()
-            if emulator.stdout is not None:
-                emulator.stdout.close()
+    with pty_emulator("1-18", realtime=fifo) as link:
+        load0 = os.getloadavg()[0]
+        run = subprocess.run([*HEXA, "run", config, "--port", link, "--duration",
+                              str(duration), "--json"], capture_output=True, text=True,
+                             timeout=duration * 4 + 120)
+        load1 = os.getloadavg()[0]
+        scheduling = link.scheduling
     if not run.stdout.strip():  # no summary at all (a usage or config error)
         raise SystemExit(f"hexa run failed: {run.stderr.strip().splitlines()[-1:]}")
     s = json.loads(run.stdout.strip().splitlines()[-1])  # a fault still has its summary
@@ -64,17 +52,36 @@ def one_round(config: str, duration: float, fifo: bool) -> dict[str, object]:
             "loadavg_1m_before": round(load0, 2), "loadavg_1m_after": round(load1, 2)}
 
 
+def with_return_delay(config: str, return_delay_us: int, directory: str) -> str:
+    """A copy of ``config`` in ``directory`` with its files made absolute and
+    ``bus.return_delay_us`` replaced."""
+    source = Path(config).resolve()
+    data = yaml.safe_load(source.read_text())
+    data["robot"] = str(source.parent / data["robot"])
+    if (data.get("calibration") or {}).get("file"):
+        data["calibration"]["file"] = str(source.parent / data["calibration"]["file"])
+    data.setdefault("bus", {})["return_delay_us"] = return_delay_us
+    path = Path(directory) / source.name
+    path.write_text(yaml.safe_dump(data))
+    return str(path)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--config", default="config/sim-rough.yaml")
     parser.add_argument("--duration", type=float, default=30.0, help="walking seconds a round")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--fifo-emulator", action="store_true")
+    parser.add_argument("--return-delay-us", type=int, default=None)
     args = parser.parse_args()
-    for _ in range(args.rounds):
-        figures = one_round(args.config, args.duration, args.fifo_emulator)
-        print(json.dumps({**figures, "config": args.config, "duration_s": args.duration,
-                          "machine": machine()}), flush=True)
+    with tempfile.TemporaryDirectory(prefix="hexa-tcon-config-") as tmp:
+        config = (args.config if args.return_delay_us is None
+                  else with_return_delay(args.config, args.return_delay_us, tmp))
+        for _ in range(args.rounds):
+            figures = one_round(config, args.duration, args.fifo_emulator)
+            print(json.dumps({**figures, "config": args.config,
+                              "return_delay_us": args.return_delay_us,
+                              "duration_s": args.duration, "machine": machine()}), flush=True)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ On hardware the loop is asyncio's own (monotonic wall time). On the twin it is a
 :class:`hexa.sim.virtual_time.VirtualTimeLoop`, whose ``time()`` is simulated time that jumps
 ahead (stepping physics) whenever every task is waiting. Code above the transport therefore calls
 :func:`now` and :func:`sleep_until`, never ``time.time()`` or ``time.perf_counter()``, and runs
-unchanged on both.
+unchanged on both. :class:`Ticker` keeps a control period's deadlines on it and
+:class:`DurationEstimate` how long something takes on it.
 """
 
 from __future__ import annotations
@@ -86,3 +87,41 @@ class Ticker:
             await sleep_until(deadline)
         self.ticks += 1
         return self._next
+
+
+MEAN_WEIGHT = 0.1
+"""Weight of a new sample in a :class:`DurationEstimate`'s mean."""
+DEVIATION_WEIGHT = 0.25
+"""... and in its mean deviation."""
+DEVIATIONS = 4.0
+"""Mean deviations above the mean that :attr:`DurationEstimate.bound` allows for."""
+
+
+class DurationEstimate:
+    """A running estimate of how long something on this machine takes (a READ, the host's
+    work between ticks): exponential averages of the duration and of its deviation from that
+    mean, as TCP estimates a round trip. :attr:`bound` (the mean plus :data:`DEVIATIONS`
+    deviations) is what a tick plans with: a mean alone is exceeded by half the samples, so a
+    plan made on it overruns whenever the port or the host is slower than usual."""
+
+    __slots__ = ("deviation", "mean")
+
+    def __init__(self) -> None:
+        self.mean: float | None = None
+        """``None`` before the first sample."""
+        self.deviation = 0.0
+
+    def add(self, seconds: float) -> None:
+        mean = self.mean
+        if mean is None:
+            self.mean = seconds
+            return
+        error = seconds - mean
+        self.mean = mean + MEAN_WEIGHT * error
+        self.deviation += DEVIATION_WEIGHT * (abs(error) - self.deviation)
+
+    @property
+    def bound(self) -> float | None:
+        """What a sample seldom exceeds [s]; ``None`` before the first."""
+        mean = self.mean
+        return None if mean is None else mean + DEVIATIONS * self.deviation

@@ -11,9 +11,10 @@ import pytest
 import yaml
 
 from hexa.cli.main import main
+from hexa.clock import DurationEstimate
 from hexa.errors import ConfigError
 from hexa.gaits.feasibility import check_t_con, step_budget
-from hexa.runtime.period import DurationEstimate, period_held
+from hexa.runtime.period import period_held
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
@@ -79,7 +80,8 @@ def test_a_period_the_ticks_do_not_fit_is_said_early_and_in_the_summary(
     assert code == 0
     assert summary["t_con_held"] is False
     assert summary["overruns"] > 0.01 * summary["ticks"] > 0
-    assert "t_con_not_held" in err  # the warning early in the walk
+    assert "t_con_not_held" in err  # the warning early in the walk, saying where time goes
+    assert "read_ms" in err and "host_ms" in err
     assert "hexa run: t_con not held" in err  # and with the summary
 
 

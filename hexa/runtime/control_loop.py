@@ -23,7 +23,7 @@ commanded before that call are written by that same tick. So one swing-down step
 Reads asked for as *spare* (``next_tick(spare=ids)``: the safety watchdog's liveness READs) are
 made only where the tick has room for them: before each, the loop predicts from its measured
 READ durations and the host's work between ticks — each as a running mean plus four mean
-deviations (:class:`~hexa.runtime.period.DurationEstimate`), so a slow reply or a busy host
+deviations (:class:`~hexa.clock.DurationEstimate`), so a slow reply or a busy host
 seldom exceeds it — whether it and the tick's remaining reads still end before the next
 deadline, and skips it otherwise. A tick on a slow port then keeps its period
 and the watchdog's rotation waits; where every tick has room (the twin) all are read.
@@ -50,7 +50,6 @@ from hexa.errors import BusTimeout, CorruptReply, ProtocolError, SafeStop
 from hexa.events import EventBus, Fault, FaultKind
 from hexa.protocol.control_table import Register
 from hexa.runtime.joints import JointTable
-from hexa.runtime.period import DurationEstimate
 
 _log = log.get_logger(__name__)
 TickListener = Callable[["Tick"], None]
@@ -172,12 +171,12 @@ class ControlLoop:
         self._waiters: list[asyncio.Future[Tick]] = []
         self._reads: set[int] = set()
         self._spare: set[int] = set()
-        self._read_s = DurationEstimate()
+        self._read_s = clock.DurationEstimate()
         """How long one READ takes on this bus."""
-        self._first_read_s = DurationEstimate()
+        self._first_read_s = clock.DurationEstimate()
         """The same for the first READ after a SYNC WRITE (a UART still sending the write
         delays it)."""
-        self._host_s = DurationEstimate()
+        self._host_s = clock.DurationEstimate()
         """How long the host works between a tick's end and the next one."""
         self._finished: float | None = None
         self.spare_skipped = 0
@@ -349,6 +348,18 @@ class ControlLoop:
     def overruns(self) -> int:
         """Ticks whose work did not fit in the period (the schedule restarted from then)."""
         return self._ticker.overruns
+
+    @property
+    def read_s(self) -> float | None:
+        """Mean time of one READ on this bus as the loop measured it (after the first of a
+        tick: that one also waits for the SYNC WRITE ahead of it) [s]; ``None`` before one."""
+        return self._read_s.mean
+
+    @property
+    def host_s(self) -> float | None:
+        """Mean time the host works between a tick's end and the next tick (the gait, the
+        detector, every coroutine the tick woke) [s]; ``None`` before two ticks."""
+        return self._host_s.mean
 
     def median_period_s(self) -> float | None:
         """Median achieved period between tick starts, ``None`` before two ticks."""
@@ -556,7 +567,7 @@ class ControlLoop:
     def _room_for(self, must_left: int, first: bool, now: float, end_by: float) -> bool:
         """Whether a spare READ now and the ``must_left`` reads after it end, with the host's
         work between ticks, before ``end_by``; ``first``: it follows the tick's SYNC WRITE.
-        Each duration counts at its :attr:`~hexa.runtime.period.DurationEstimate.bound`.
+        Each duration counts at its :attr:`~hexa.clock.DurationEstimate.bound`.
         Before any READ was timed there is room."""
         read_s = self._read_s.bound
         first_s = self._first_read_s.bound if first else read_s

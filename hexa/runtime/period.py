@@ -28,44 +28,6 @@ OVERRUN_SHARE = 0.01
 """At most this share of the ticks may overrun."""
 CHECK_AFTER_S = 1.0
 """Ticks measured before the early verdict [s of t_con]."""
-MEAN_WEIGHT = 0.1
-"""Weight of a new sample in a :class:`DurationEstimate`'s mean."""
-DEVIATION_WEIGHT = 0.25
-"""... and in its mean deviation."""
-DEVIATIONS = 4.0
-"""Mean deviations above the mean that :attr:`DurationEstimate.bound` allows for."""
-
-
-class DurationEstimate:
-    """A running estimate of how long something on this machine takes (a READ, the host's
-    work between ticks): exponential averages of the duration and of its deviation from that
-    mean, as TCP estimates a round trip. :attr:`bound` (the mean plus :data:`DEVIATIONS`
-    deviations) is what a tick plans with: a mean alone is exceeded by half the samples, so a
-    plan made on it overruns whenever the port or the host is slower than usual."""
-
-    __slots__ = ("deviation", "mean")
-
-    def __init__(self) -> None:
-        self.mean: float | None = None
-        """``None`` before the first sample."""
-        self.deviation = 0.0
-
-    def add(self, seconds: float) -> None:
-        mean = self.mean
-        if mean is None:
-            self.mean = seconds
-            return
-        error = seconds - mean
-        self.mean = mean + MEAN_WEIGHT * error
-        self.deviation += DEVIATION_WEIGHT * (abs(error) - self.deviation)
-
-    @property
-    def bound(self) -> float | None:
-        """What a sample seldom exceeds [s]; ``None`` before the first."""
-        mean = self.mean
-        return None if mean is None else mean + DEVIATIONS * self.deviation
-
-
 def period_held(t_con_s: float, median_s: float | None, ticks: int, overruns: int) -> bool | None:
     """True when the period is held (see the module), ``None`` before two ticks."""
     if median_s is None or ticks < 2:
@@ -113,6 +75,10 @@ class PeriodWatch:
         t_con = self.loop.period_s
         if not period_held(t_con, median, len(times), overruns):
             self.verdict = describe(t_con, median, len(times), overruns)
+            read_s, host_s = self.loop.read_s, self.loop.host_s
             _log.warning("t_con_not_held", t_con_ms=round(t_con * 1e3, 3),
                          median_period_ms=round(median * 1e3, 3), overruns=overruns,
-                         ticks=len(times), hint="docs/performance.md: t_con on a serial port")
+                         ticks=len(times),
+                         read_ms=None if read_s is None else round(read_s * 1e3, 3),
+                         host_ms=None if host_s is None else round(host_s * 1e3, 3),
+                         hint="docs/performance.md: t_con on a serial port")
