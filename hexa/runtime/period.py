@@ -28,8 +28,6 @@ OVERRUN_SHARE = 0.01
 """At most this share of the ticks may overrun."""
 CHECK_AFTER_S = 1.0
 """Ticks measured before the early verdict [s of t_con]."""
-
-
 def period_held(t_con_s: float, median_s: float | None, ticks: int, overruns: int) -> bool | None:
     """True when the period is held (see the module), ``None`` before two ticks."""
     if median_s is None or ticks < 2:
@@ -77,6 +75,10 @@ class PeriodWatch:
         t_con = self.loop.period_s
         if not period_held(t_con, median, len(times), overruns):
             self.verdict = describe(t_con, median, len(times), overruns)
+            read_s, host_s = self.loop.read_s, self.loop.host_s
             _log.warning("t_con_not_held", t_con_ms=round(t_con * 1e3, 3),
                          median_period_ms=round(median * 1e3, 3), overruns=overruns,
-                         ticks=len(times), hint="docs/performance.md: t_con on a serial port")
+                         ticks=len(times),
+                         read_ms=None if read_s is None else round(read_s * 1e3, 3),
+                         host_ms=None if host_s is None else round(host_s * 1e3, 3),
+                         hint="docs/performance.md: t_con on a serial port")
