@@ -9,6 +9,7 @@ epsilon_ticks:
   rr: 3.0
 setup:
   detector: predictive
+  unit: ticks
   gait: adaptive
   t_con_ms: 4.0
   t_des_s: 0.5
@@ -18,31 +19,31 @@ setup:
 legs:
   lf:
     epsilon_ticks: 3.0
-    median_ticks: 0.03117562906402327
-    max_ticks: 1.0668974611708109
-    samples: 228
+    median_ticks: 0.0
+    max_ticks: 1.3819455198896549
+    samples: 165
   lm:
     epsilon_ticks: 3.0
-    median_ticks: 0.03117562906402327
-    max_ticks: 1.0668974611708109
-    samples: 228
+    median_ticks: 0.0
+    max_ticks: 1.3819455198896549
+    samples: 165
   lr:
     epsilon_ticks: 3.0
-    median_ticks: 0.03117562906402327
-    max_ticks: 1.0668974611708109
-    samples: 228
+    median_ticks: 0.0
+    max_ticks: 1.3819455198896549
+    samples: 165
   rf:
     epsilon_ticks: 3.0
-    median_ticks: 0.031175629063909582
-    max_ticks: 1.0668974611705266
-    samples: 228
+    median_ticks: 0.0
+    max_ticks: 1.381945519889598
+    samples: 165
   rm:
     epsilon_ticks: 3.0
-    median_ticks: 0.031175629063909582
-    max_ticks: 1.0668974611705266
-    samples: 228
+    median_ticks: 0.0
+    max_ticks: 1.381945519889598
+    samples: 165
   rr:
     epsilon_ticks: 3.0
-    median_ticks: 0.031175629063909582
-    max_ticks: 1.0668974611705266
-    samples: 228
+    median_ticks: 0.0
+    max_ticks: 1.381945519889598
+    samples: 165

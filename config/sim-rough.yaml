@@ -11,7 +11,7 @@ backend:
 gait:
   name: adaptive             # the paper's method: swing-down until a foot strike, then level
   t_con_ms: 4.0              # control period: one SYNC WRITE + 3 femur READs fit in 2.3 ms
-  t_des_s: 0.5               # swing-down to 2 cm below the expected ground: 125 steps (eq. 1)
+  t_des_s: 0.5               # swing-down to 4.5 cm below the expected ground: 125 steps (eq. 1)
   stride_m: 0.085            # 4.25 cm of trunk travel a step (longer strides stall on the blocks)
   body_height_m: 0.12        # above the robot's 0.09 stance: room to lift a foot 5 cm
   swing_height_m: 0.05       # over the next block (neighbours differ by up to 6 cm; the top is
@@ -25,8 +25,11 @@ gait:
     press_ticks: 4           # a struck leg is held 4 ticks past its read position
     settle_s: 0.3            # the femur at rest before the swing-down (the fast swing-forward
                              # leaves it lagging; the predictive model starts from rest)
-    search_depth_m: 0.02     # t_des covers down to 2 cm below the expected ground ...
+    search_depth_m: 0.045    # t_des covers down to 4.5 cm below the expected ground (the
+                             # foot strikes about half-way through t_des) ...
     reach_depth_m: 0.08      # ... then on at the same rate to 8 cm below (NoGround there)
+    probe_m: 0.005           # and 5 mm further where the reach ends first: a foot meeting the
+                             # ground only at the bottom is pressed onto it and strikes
 
 plugins:
   contact_detector: predictive   # servo model + bus delay (hexa_plugins.detectors)

@@ -140,6 +140,7 @@ def test_leg_orders_tripod_pentapod_plugin_and_list() -> None:
         ({"order": [["lf"]]}, "gait.params.order"),
         ({"reads": ["knee"]}, "gait.params.reads"),
         ({"press_ticks": -1}, "gait.params.press_ticks"),
+        ({"probe_m": 0.02}, "gait.params.probe_m"),
         ({"unknown": 1}, "gait.params.unknown"),
     ],
 )

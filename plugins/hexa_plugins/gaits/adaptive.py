@@ -21,6 +21,10 @@ Parameters (``gait.params``):
 - ``search_depth_m``: the swing-down takes t_des down to this far below the expected ground
   (default 0.02), and goes on at the same rate down to ``reach_depth_m`` (default 0.08) or the
   lowest point the leg reaches, whichever is higher;
+- ``probe_m``: the swing-down's last steps go this much further, into the 1 cm of reach kept
+  below that lowest point (default 0): a foot meeting the ground only at the bottom would
+  reach it with its femur at the set point and nothing lagging; pressed a few mm further it
+  lags and strikes;
 - ``stall_cycles`` / ``stall_fraction``: a :class:`~hexa.events.Fault` ``stall`` and a safe
   stop when the trunk advanced less than ``stall_fraction`` of the nominal stride over
   ``stall_cycles`` gait cycles (defaults 4 and 0.25);
@@ -77,7 +81,7 @@ class AdaptiveGait(Gait):
     accepted_params = frozenset({
         "order", "reads", "press_ticks", "search_depth_m", "reach_depth_m", "stall_cycles",
         "stall_fraction", "monitor_reads", "detector", "settle_s", "settle_ticks", "dynamic",
-        "body_sway",
+        "body_sway", "probe_m",
     })
 
     def __init__(self, *, robot: RobotDescription, gait: Any, params: Any = None) -> None:
@@ -103,6 +107,7 @@ class AdaptiveGait(Gait):
         self.settle_s = _number(p, "settle_s", 0.15, low=0.0, high=5.0)
         self.settle_ticks = _number(p, "settle_ticks", 6.0, low=0.0, high=100.0)
         self.monitor_reads = int(_number(p, "monitor_reads", 3, low=0, high=18))
+        self.probe_m = _number(p, "probe_m", 0.0, low=0.0, high=LIMIT_MARGIN_M)
         self._last: dict[str, SwingDownStep] = {}
         self._down: set[str] = set()
         self._sag: dict[str, Transform | None] = {}
@@ -294,8 +299,14 @@ class AdaptiveGait(Gait):
     def swing_down_target(
         self, ctx: GaitContext, leg: str, foothold: Vec3
     ) -> tuple[Vec3, SwingEnd]:
-        """The lowest safe point under ``foothold``, at most ``reach_depth_m`` below it."""
-        return self.lowest_reach(ctx, leg, foothold), "bottom"
+        """The lowest safe point under ``foothold``, at most ``reach_depth_m`` below it, and
+        ``probe_m`` further into the margin kept below it (:meth:`lowest_reach`): a foot
+        meeting the ground only at the bottom of its reach is pressed onto it there, so its
+        femur lags and it strikes."""
+        x, y, z = self.lowest_reach(ctx, leg, foothold)
+        if z < foothold[2]:
+            z -= self.probe_m
+        return (x, y, z), "bottom"
 
     def swing_down_steps(self, ctx: GaitContext, top: Vec3, foothold: Vec3, target: Vec3) -> int:
         """t_des / t_con steps down to ``search_depth_m`` below the expected ground, and on at
