@@ -30,6 +30,9 @@ gait:
     reach_depth_m: 0.08      # ... then on at the same rate to 8 cm below (NoGround there)
     probe_m: 0.005           # and 5 mm further where the reach ends first: a foot meeting the
                              # ground only at the bottom is pressed onto it and strikes
+    search_again: true       # no strike down to the bottom: back over the old foothold and
+                             # down onto it (a hole too deep, a foot held up by a block's side)
+    relift_m: 0.03           # that leg's next swing lifts 3 cm higher (over the block's side)
 
 plugins:
   contact_detector: predictive   # servo model + bus delay (hexa_plugins.detectors)

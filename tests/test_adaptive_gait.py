@@ -92,6 +92,77 @@ def test_free_swings_in_the_air_never_strike_and_never_wait() -> None:
     assert result["progress"].cycles == 1 and result["progress"].no_ground == 6
 
 
+def _in_the_air(params: dict[str, Any], post_under: str | None = None) -> dict[str, Any]:
+    """Walk one cycle with the trunk held 0.22 m up (every foot hangs in the air), optionally
+    with a post whose top is exactly where ``post_under``'s foot stands; the events, and the
+    lowest the twin's feet went while swinging down [m]."""
+    rig: dict[str, Any] = {"height": 0.22}
+    if post_under is not None:
+        stance = run(_stance_ticks, ROUGH, overrides={
+            "backend.sim.terrain": {"name": "rig", "params": rig}})[post_under]
+        femur, tibia = stance[1], stance[2]
+        rig.update(leg=post_under, contact_tick=femur, tibia_tick=tibia,
+                   start_tick=femur + 200, end_tick=femur - 200)
+    overrides = {"backend.sim.terrain": {"name": "rig", "params": rig},
+                 **{f"gait.params.{k}": v for k, v in params.items()}}
+
+    async def main(robot: Robot) -> dict[str, Any]:
+        await robot.stand_up()
+        world = robot.backend.twin.world  # type: ignore[union-attr]
+        events = robot.events.subscribe(maxsize=100_000)
+        phases = robot.events.subscribe(PhaseChange, maxsize=100_000)
+        lowest = dict.fromkeys(world.rm.legs, float("inf"))
+        feet = dict(zip(world.rm.legs, world.rm.foot_geoms, strict=True))
+        down: set[str] = set()
+
+        def sample(_: Any) -> None:  # after every tick: the phases published so far
+            for change in phases.drain():
+                (down.add if change.phase == "swing_down" else down.discard)(change.leg)
+            for leg in down:
+                lowest[leg] = min(lowest[leg], float(world.data.geom_xpos[feet[leg]][2]))
+
+        robot.loop.add_listener(sample)
+        await robot.walk(gait_cycles=1)
+        return {"events": events.drain(), "lowest": lowest}
+
+    return run(main, ROUGH, overrides=overrides)
+
+
+async def _stance_ticks(robot: Robot) -> dict[str, tuple[int, ...]]:
+    await robot.stand_up()
+    return {leg: robot.joints.leg_set_points(leg) or () for leg in robot.joints.legs}
+
+
+def test_the_probe_takes_a_search_that_finds_nothing_probe_m_deeper() -> None:
+    plain = _in_the_air({"probe_m": 0.0})["lowest"]
+    probed = _in_the_air({"probe_m": 0.005})["lowest"]
+    for leg in ("lf", "rm", "lr"):  # the first tripod: the same swing in both walks (the
+        # second swings after a leveling over the first's footholds, which the probe moved)
+        assert plain[leg] - probed[leg] == pytest.approx(0.005, abs=0.0015), leg
+
+
+def test_a_search_that_finds_nothing_searches_again_over_the_old_foothold() -> None:
+    # a post stands exactly under lm's stance foot; the step's foothold, and the point
+    # half-way to it, are in the air beside it
+    once = _in_the_air({"search_again": False}, post_under="lm")["events"]
+    again = _in_the_air({"search_again": True}, post_under="lm")["events"]
+
+    def lm(events: list[Any]) -> list[Any]:
+        return [e for e in events if isinstance(e, PhaseChange | FootStrike | NoGround)
+                and e.leg == "lm"]
+
+    assert [type(e).__name__ for e in lm(once)][-2:] == ["NoGround", "PhaseChange"]
+    seen = lm(again)
+    down = next(i for i, e in enumerate(seen) if getattr(e, "phase", "") == "swing_down")
+    strike, stance = seen[down + 1], seen[down + 2]
+    assert isinstance(strike, FootStrike)  # in the same swing-down: no phase between
+    assert strike.truth is not None and strike.truth.true  # on the post, says the twin
+    assert isinstance(stance, PhaseChange) and stance.phase == "stance"
+    assert not any(isinstance(e, NoGround) for e in seen)
+    others = [e for e in again if isinstance(e, NoGround)]
+    assert sorted(e.leg for e in others) == ["lf", "lr", "rf", "rm", "rr"]  # one each
+
+
 def test_a_step_too_long_for_t_con_is_refused_with_the_smallest_feasible() -> None:
     async def main(robot: Robot) -> None:
         await robot.stand_up()
@@ -141,6 +212,8 @@ def test_leg_orders_tripod_pentapod_plugin_and_list() -> None:
         ({"reads": ["knee"]}, "gait.params.reads"),
         ({"press_ticks": -1}, "gait.params.press_ticks"),
         ({"probe_m": 0.02}, "gait.params.probe_m"),
+        ({"search_again": 1}, "gait.params.search_again"),
+        ({"relift_m": 0.5}, "gait.params.relift_m"),
         ({"unknown": 1}, "gait.params.unknown"),
     ],
 )

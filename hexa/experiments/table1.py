@@ -30,7 +30,7 @@ ROUGH: dict[str, Any] = {
     "gait.leveling_s": 0.1,
     "gait.params": {"order": "tripod", "reads": ["femur"], "press_ticks": 4,
                     "search_depth_m": 0.045, "reach_depth_m": 0.08, "settle_s": 0.3,
-                    "probe_m": 0.005},
+                    "probe_m": 0.005, "search_again": True, "relift_m": 0.03},
     "plugins.contact_detector": "predictive",
     "plugins.leveler": "support-plane",
     "backend.sim.terrain.name": "mockup",

@@ -7,7 +7,8 @@ is one SYNC WRITE of the swinging legs' set points and one READ of each swinging
 joints (``reads``, default the femur); the run's contact detector judges every reading, and a
 leg whose detector fires stops there: its set points are held at the struck position, pressed
 ``press_ticks`` further down on each read joint so the foot takes some load before the trunk
-moves over it. A leg that reaches the bottom of its reach without striking (a hole) stops there
+moves over it. A leg that reaches the bottom of its reach without striking (a hole) searches
+once more over the foothold it lifted from (``search_again``), else stops there
 (:class:`~hexa.events.NoGround`), so no leg waits forever. Once every leg of the group has
 ended its swing, the leveler moves the trunk into the equilibrium pose over the footholds
 *measured* from the read joints (forward kinematics), which carries the robot forward.
@@ -25,6 +26,13 @@ Parameters (``gait.params``):
   below that lowest point (default 0): a foot meeting the ground only at the bottom would
   reach it with its femur at the set point and nothing lagging; pressed a few mm further it
   lags and strikes;
+- ``search_again``: a swing-down that reaches the bottom of its reach without a strike goes
+  back up and over the foothold the leg lifted from and searches down onto it (default false;
+  :meth:`AdaptiveGait.search_back`), so a foot over a hole deeper than it reaches, or held off
+  the ground by a block's side, still ends on ground it struck;
+- ``relift_m``: the next swing of a leg whose swing-down reached the bottom of its reach lifts
+  this much higher (default 0): what held it up was most often the side of a block higher
+  than the lift;
 - ``stall_cycles`` / ``stall_fraction``: a :class:`~hexa.events.Fault` ``stall`` and a safe
   stop when the trunk advanced less than ``stall_fraction`` of the nominal stride over
   ``stall_cycles`` gait cycles (defaults 4 and 0.25);
@@ -81,13 +89,14 @@ class AdaptiveGait(Gait):
     accepted_params = frozenset({
         "order", "reads", "press_ticks", "search_depth_m", "reach_depth_m", "stall_cycles",
         "stall_fraction", "monitor_reads", "detector", "settle_s", "settle_ticks", "dynamic",
-        "body_sway", "probe_m",
+        "body_sway", "probe_m", "search_again", "relift_m",
     })
 
     def __init__(self, *, robot: RobotDescription, gait: Any, params: Any = None) -> None:
         super().__init__(robot=robot, gait=gait, params=params)
         p = self.params
-        for flag in ("dynamic", "body_sway"):
+        self.search_again = False
+        for flag in ("dynamic", "body_sway", "search_again"):
             if flag in p:
                 if not isinstance(p[flag], bool):
                     raise ConfigError("must be true or false", field=f"gait.params.{flag}")
@@ -108,8 +117,11 @@ class AdaptiveGait(Gait):
         self.settle_ticks = _number(p, "settle_ticks", 6.0, low=0.0, high=100.0)
         self.monitor_reads = int(_number(p, "monitor_reads", 3, low=0, high=18))
         self.probe_m = _number(p, "probe_m", 0.0, low=0.0, high=LIMIT_MARGIN_M)
+        self.relift_m = _number(p, "relift_m", 0.0, low=0.0, high=0.1)
         self._last: dict[str, SwingDownStep] = {}
         self._down: set[str] = set()
+        self._relift: set[str] = set()
+        """Legs whose last swing-down reached the bottom of its reach at its first search."""
         self._sag: dict[str, Transform | None] = {}
 
     # -- the order ----------------------------------------------------------------------------
@@ -215,13 +227,39 @@ class AdaptiveGait(Gait):
             self._down.add(leg)
             try:
                 await self.settle(ctx, leg)
-                self._sag[leg] = sag_correction(ctx, stance_legs, since)
+                sag = self._sag[leg] = sag_correction(ctx, stance_legs, since)
                 ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_down"))
                 outcome = await self.swing_down(ctx, leg, owner, top, foothold)
+                if outcome.end == "bottom":
+                    self._relift.add(leg)
+                    if self.search_again:
+                        outcome = await self.search_back(ctx, leg, owner, start, top, sag)
+                else:
+                    self._relift.discard(leg)
             finally:
                 self._down.discard(leg)
+        if outcome.end == "bottom":
+            ctx.progress.no_ground += 1
+            ctx.publish(NoGround(time=ctx.now(), leg=leg))
         ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="stance"))
         return outcome
+
+    async def search_back(
+        self, ctx: GaitContext, leg: str, owner: str, start: Vec3, top: Vec3,
+        sag: Transform | None,
+    ) -> SwingOutcome:
+        """The swing-down's second search, after its first reached the bottom of its reach
+        without a strike (the foothold over a hole deeper than the leg reaches, or the foot
+        held off the ground by a block's side): back up to ``top``, back over the foothold the
+        leg lifted from (``start``: ground the foot stood on, under the same trunk pose) and
+        down onto it, with the stance sag measured before the first search (``sag``). Still
+        the same swing-down (no phase change): it ends on a strike, or at the bottom again."""
+        back = (start[0], start[1], top[2])
+        await move_feet(ctx, owner, {leg: top}, self.gait.swing_up_s)
+        await move_feet(ctx, owner, {leg: back}, self.gait.swing_forward_s)
+        await self.settle(ctx, leg)
+        self._sag[leg] = sag
+        return await self.swing_down(ctx, leg, owner, back, start)
 
     async def settle(self, ctx: GaitContext, leg: str) -> int:
         """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
@@ -275,11 +313,12 @@ class AdaptiveGait(Gait):
 
     def swing_top(self, ctx: GaitContext, leg: str, start: Vec3, foothold: Vec3) -> float:
         """Height of the swing's top: ``swing_height_m`` above the higher of the two
-        footholds, lowered in 5 mm steps until reachable over both and along the straight
-        swing-forward between them (a long stride can take a lifted foot past a joint limit
-        half-way)."""
+        footholds (``relift_m`` more after a swing-down of the leg that reached the bottom of
+        its reach: a foot held up by a block's side lifts higher over it), lowered in 5 mm
+        steps until reachable over both and along the straight swing-forward between them (a
+        long stride can take a lifted foot past a joint limit half-way)."""
         base = max(start[2], foothold[2])
-        lift = self.gait.swing_height_m
+        lift = self.gait.swing_height_m + (self.relift_m if leg in self._relift else 0.0)
         while True:
             z = base + lift
             try:
@@ -349,9 +388,9 @@ class AdaptiveGait(Gait):
     async def swing_down(
         self, ctx: GaitContext, leg: str, owner: str, top: Vec3, foothold: Vec3
     ) -> SwingOutcome:
-        """The framework's swing-down, then: hold a struck leg pressed onto its foothold (placed
-        in the odometry with the stance sag corrected, :mod:`.adaptive_odometry`), or report a
-        leg that found no ground (:class:`NoGround`) and leave it at the bottom."""
+        """The framework's swing-down, then hold a struck leg pressed onto its foothold (placed
+        in the odometry with the stance sag corrected, :mod:`.adaptive_odometry`); a leg that
+        found no ground is left at the bottom (:meth:`swing` reports it, :class:`NoGround`)."""
         outcome = await super().swing_down(ctx, leg, owner, top, foothold)
         step = self._last.pop(leg, None)
         sag = self._sag.pop(leg, None)
@@ -369,9 +408,6 @@ class AdaptiveGait(Gait):
                     foot = ctx.odometry.body.to_world(struck)
                     ctx.odometry.set_foot(leg, foot)
             return replace(outcome, set_points=hold, foot=foot)
-        if outcome.end == "bottom":
-            ctx.progress.no_ground += 1
-            ctx.publish(NoGround(time=ctx.now(), leg=leg))
         return outcome
 
     def hold_set_points(self, step: SwingDownStep) -> tuple[int, ...]:
