@@ -161,3 +161,40 @@ def test_a_trunk_left_tilted_by_its_leveler_stands_down_square_on_its_feet(roll:
 
     z, left_roll = run(main, ROUGH, overrides={"backend.sim.terrain.name": "flat"})
     assert 0.02 < z < 0.09 and left_roll == 0.0  # seated, level
+
+
+def test_a_foot_left_up_where_the_plane_below_is_beyond_its_reach_stands_down() -> None:
+    # A rear foot left on a higher block far behind (a second search brings a foot back over
+    # the foothold it lifted from): straight below it, on the trunk's foot plane, is out of
+    # the leg's reach; stand-down brings it to its stance point through its group's step.
+    from hexa.errors import KinematicsError
+    from hexa.gaits import move_feet
+
+    async def main(robot: Robot) -> float:
+        await robot.stand_up()
+        ctx = robot.context
+        body = ctx.odometry.body
+        height = ctx.body_height
+        sx, sy, _ = ctx.odometry.stance_trunk["rr"]
+        raised = None
+        for k in range(1, 40):
+            x = sx - 0.005 * k
+            up, down = (x, sy, 0.03 - height), (x, sy, -height)
+            try:
+                ctx.kinematics.set_points({"rr": body.to_world(up)}, body)
+            except KinematicsError:
+                break
+            try:
+                ctx.kinematics.set_points({"rr": body.to_world(down)}, body)
+            except KinematicsError:
+                raised = body.to_world(up)
+                break
+        assert raised is not None  # such a point exists in this geometry
+        with ctx.joints.owned("test", ctx.joints.ids):
+            await move_feet(ctx, "test", {"rr": raised}, 0.5)
+        await robot.stand_down()
+        state = await robot.body_state()
+        assert state.trunk is not None
+        return state.trunk.z
+
+    assert 0.02 < run(main, ROUGH, overrides={"backend.sim.terrain.name": "flat"}) < 0.09

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from hexa.bus.client import BusOperations
-from hexa.errors import SafeStop
+from hexa.errors import KinematicsError, SafeStop
 from hexa.gaits.motion import move_body, move_feet, move_joints
 from hexa.gaits.sway import sway
 from hexa.kinematics import BodyPose, Vec3
@@ -136,7 +136,16 @@ async def settle_feet(
 
     with ctx.joints.owned(OWNER, ctx.joints.ids):
         feet = {leg: body.to_trunk(p) for leg, p in ctx.odometry.feet.items()}
-        lifted = {leg: at(p[0], p[1]) for leg, p in feet.items() if p[2] > 1e-3 - height}
+        lifted = {}
+        for leg, p in feet.items():
+            if p[2] > 1e-3 - height:
+                down = at(p[0], p[1])
+                try:
+                    ctx.kinematics.set_points({leg: down}, body)
+                except KinematicsError:
+                    continue  # beyond its reach there (a foot left far back on a higher block):
+                    # its group's lift, over and down below brings it to its stance point
+                lifted[leg] = down
         if lifted:
             await move_feet(ctx, OWNER, lifted, POSTURE_S / 2)
     for group in groups:
