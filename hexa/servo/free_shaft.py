@@ -9,12 +9,20 @@ standalone emulator's :class:`~hexa.emulator.dynamics.DynamicShaft` integrates t
 with the same arithmetic for servos with registers (a test holds the two to the bit).
 :class:`XFreeShaft` is the same for an X-series model (:mod:`hexa.servo.xseries`), and
 :func:`free_shaft` picks the one of a model's law.
+
+:class:`FreeShaft` steps through :mod:`hexa.servo._free_shaft` (C, built with the package where
+a compiler is present): the same operations in the same order, so the same positions to the
+bit. ``HEXA_PURE_PYTHON=1`` (or ``compiled=False``) steps in Python, as happens anyway without
+the extension.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
+import os
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -27,6 +35,24 @@ from hexa.servo.xseries import XSeriesBank
 
 _GOAL, _TORQUE_ENABLE = AX12A["GOAL_POSITION"].address, AX12A["TORQUE_ENABLE"].address
 MAX_TICK = 1023.0
+PURE_PYTHON_ENV = "HEXA_PURE_PYTHON"
+"""Set (not ``0``) to step in Python, the compiled steps built or not."""
+
+
+def _integrator_type() -> Any:
+    try:
+        module: Any = importlib.import_module("hexa.servo._free_shaft")
+    except ImportError:
+        return None
+    return module.Integrator
+
+
+_INTEGRATOR = _integrator_type()
+
+
+def compiled_available() -> bool:
+    """:class:`FreeShaft` steps compiled: the extension is built and not switched off."""
+    return _INTEGRATOR is not None and os.environ.get(PURE_PYTHON_ENV, "") in ("", "0")
 
 
 class _Shaft:
@@ -103,6 +129,7 @@ class FreeShaft(_Shaft):
         *,
         dt: float = 0.0005,
         start: float = 0.0,
+        compiled: bool = True,
     ) -> None:
         super().__init__(position, params, dt, start, MAX_TICK)
         p = self.params
@@ -116,6 +143,31 @@ class FreeShaft(_Shaft):
         self._damping = (float(bank.damping) if bank.enabled[0] else 0.0) + p.viscous_friction
         self._duty = bank.control_one
         self._settled = bank.settled
+        self._steps: Any = None
+        """The compiled steps' ``run`` (:mod:`hexa.servo._free_shaft`), ``None``: Python."""
+        if compiled and compiled_available():
+            self._steps = _INTEGRATOR((
+                bank.goal, bank.setpoint, bank._step_lo, bank._step_hi, bank._idle,
+                bank.margin_cw, bank.margin_ccw, bank._gain_cw, bank._gain_ccw, bank.punch,
+                bank.limit, bank.wheel, bank.wheel_duty, bank._driven, bank.duty, bank.enabled,
+            )).run
+
+    @property
+    def compiled(self) -> bool:
+        """The shaft steps through the compiled loop."""
+        return self._steps is not None
+
+    def _integrate(self, steps: int) -> None:
+        run = self._steps
+        if run is None:
+            _Shaft._integrate(self, steps)
+            return
+        bank = self.bank
+        self.velocity, self.position, self.time = run(
+            steps, self.velocity, self.position, self.time, self.dt, self.inertia,
+            self.params.coulomb_friction, self._drive, self._damping, self._scale, self._high,
+            bank._profiled, bank._symmetric, bank._any_wheel,
+        )
 
     def command(self, goal: int, at: float) -> None:
         """The goal position ``goal`` [ticks] reaches the servo at loop time ``at``."""
