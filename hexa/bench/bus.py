@@ -151,7 +151,7 @@ async def bus_cpu(port: str, idle_s: float, busy_s: float, servo_id: int = 1,
     as ``wait`` says: idle (no transaction for ``idle_s``) and busy (READs back to back for
     ``busy_s``)."""
     async with Bus(create_transport(port, baudrate), wait=wait) as bus:
-        await bus.ping(servo_id)
+        await _first_ping(bus, servo_id)
         idle = await _cpu_share(lambda: asyncio.sleep(idle_s))
 
         failures = 0
@@ -169,6 +169,17 @@ async def bus_cpu(port: str, idle_s: float, busy_s: float, servo_id: int = 1,
         reads = bus.stats.transactions
     return {"idle_cpu": idle, "busy_cpu": busy_share, "reads": float(reads),
             "failures": float(failures)}
+
+
+async def _first_ping(bus: Bus, servo_id: int, attempts: int = 5) -> None:
+    """Ping ``servo_id`` until it answers (a peer on a loaded machine may miss a few)."""
+    for attempt in range(attempts):
+        try:
+            await bus.ping(servo_id)
+            return
+        except BusTimeout:
+            if attempt == attempts - 1:
+                raise
 
 
 async def _cpu_share(work: Callable[[], Awaitable[None]]) -> float:
