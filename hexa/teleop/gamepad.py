@@ -75,7 +75,7 @@ def find_gamepad() -> Any | None:
             device = evdev.InputDevice(path)
         except OSError:
             continue
-        caps = device.capabilities()
+        caps: dict[int, Any] = device.capabilities()  # EV_ABS: (code, AbsInfo) pairs
         axes = {code for code, _ in caps.get(EV_ABS, [])}
         if {ABS_X, ABS_Y, ABS_RX} <= axes and BTN_SOUTH in caps.get(EV_KEY, []):
             return device
