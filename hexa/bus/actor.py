@@ -107,9 +107,10 @@ class Bus(FastRead, BusOperations, TransactionRunner):
         self._failure: BaseException | None = None
         self._log_debug = hexa_log.enabled("debug")
         self._quiet = False
-        self._read_plans: dict[tuple[int, int, int], tuple[bytes, float]] = {}
-        """The fast path's READ requests and their reply timeouts by (servo id, address,
-        count), made once; forgotten when a setting they depend on changes."""
+        self._read_plans: dict[tuple[int, int, int], tuple[bytes, float, float]] = {}
+        """The fast path's READ requests, their reply timeouts and reply floors
+        (:meth:`reply_floor`) by (servo id, address, count), made once; forgotten when a
+        setting they depend on changes."""
 
     # -- configuration --------------------------------------------------------------------
 

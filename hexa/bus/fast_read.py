@@ -71,10 +71,11 @@ class FastRead:
                 return await BusOperations.read_bytes(bus, servo_id, address, count,
                                                       raise_on_error=raise_on_error,
                                                       end_by=end_by)
-            plan = (packet, bus.timeout_for(len(packet), servo_id, count))
+            plan = (packet, bus.timeout_for(len(packet), servo_id, count),
+                    bus.reply_floor(len(packet), servo_id, count))
             if len(bus._read_plans) < 4096:
                 bus._read_plans[key] = plan
-        packet, timeout = plan
+        packet, timeout, floor = plan
         # transact's fast path, then _execute's first attempt (its Transaction made only
         # when something needs it: a fallback to _execute, or a cancellation after the write)
         guard = bus._guard
@@ -102,7 +103,7 @@ class FastRead:
             rec.bytes_tx += len(packet)
             deadline = start + timeout
             if end_by is not None and end_by < deadline:  # Transaction.end_by: cut short
-                if end_by >= start + bus.reply_floor(len(packet), servo_id, count):
+                if end_by >= start + floor:  # (bus.reply_floor, kept in the plan)
                     deadline = end_by
                 else:  # it cannot end by then at all: it runs as usual
                     end_by = None

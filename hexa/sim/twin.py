@@ -55,6 +55,8 @@ class TwinShaft(BankSyncWrites):
             raise ValueError(f"{len(servos)} servos for a world of {world.bank.n} joints")
         self.world = world
         self.servos = servos
+        self._bank = world.bank
+        """The world's AX-12A bank (looked up once: :attr:`World.bank` checks its type)."""
         self._index = {id(s): i for i, s in enumerate(servos)}
         self._publisher = StatusPublisher(servos, world.bank)
         self._published = self._judged = -1
@@ -98,7 +100,7 @@ class TwinShaft(BankSyncWrites):
             return
         fresh_at[i] = steps
         position, speed = world.servo_state(i)
-        bank = world.bank
+        bank = self._bank
         memory = servo.memory
         _WORDS.pack_into(memory, STATUS_START, *bank.status_words(i, position, speed))
         memory[MOVING_ADDRESS] = bank.moving_one(i, speed)
@@ -118,27 +120,27 @@ class TwinShaft(BankSyncWrites):
         (the publisher skips the work while the bank's thermal epoch has not moved)."""
         self._judged = steps
         publisher = self._publisher
-        if publisher.judged != self.world.bank.thermal_epoch:  # (publish_state's own test)
+        if publisher.judged != self._bank.thermal_epoch:  # (publish_state's own test)
             publisher.publish_state()
 
     def on_write(self, servo: EmulatedServo, address: int, length: int, now: float) -> None:
         i = self._index.get(id(servo))
         if i is None:
             return
-        bank = self.world.bank
+        bank = self._bank
         if bank.on_write(i, servo.memory, address, length):
             bank.hold(i, float(self.world.positions()[i]))
             self.world.update_damping()
 
     @property
     def sync_bank(self) -> AX12Bank:
-        return self.world.bank
+        return self._bank
 
     def on_sync_write_rows(self, stored: StoredGoals, address: int, length: int,
                            now: float) -> None:
         """:meth:`BankSyncWrites.on_sync_write_rows` without its steps that do nothing here
         (the world needs no bringing to ``now`` first: the chain's ``advance`` did it)."""
-        if not self.world.bank.load_goals(*stored):
+        if not self._bank.load_goals(*stored):
             for i in sorted(stored[0]):
                 self.on_write(self.servos[i], address, length, now)
 

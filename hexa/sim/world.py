@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -95,6 +96,8 @@ class World:
             else None
         )
         """The compiled physics loop (:mod:`hexa.sim.stepper`), ``None``: steps in Python."""
+        self._stepper_bank = cast(AX12Bank, self.law)
+        """The bank the compiled loop steps (an AX-12A bank wherever there is the loop)."""
         self._leg_geoms = [
             frozenset(g for g in range(self.model.ngeom)
                       if (self.model.geom(g).name or "").startswith(f"{leg}_")) - {foot}
@@ -206,7 +209,7 @@ class World:
             for _ in range(target - self.steps):
                 step()
             return
-        bank = self.bank
+        bank = self._stepper_bank
         while self.steps < target:
             steps = self.steps + stepper.run(
                 target - self.steps, self.steps, bank._profiled, bank._any_wheel
