@@ -9,6 +9,7 @@ does (docs/emulator.md states the choices where it is silent).
 
 from __future__ import annotations
 
+import struct
 from typing import TYPE_CHECKING
 
 from hexa.emulator.framing import Frame
@@ -29,6 +30,8 @@ _TEMP_LIMIT, _MIN_VOLTS, _MAX_VOLTS = (
 _VOLTS, _TEMP = AX12A.PRESENT_VOLTAGE.address, AX12A.PRESENT_TEMPERATURE.address
 """Addresses the error state is judged on (every AX-12A-like table shares them)."""
 _WHEEL_SPEED_MAX = 2047
+_WORD_STATUS = struct.Struct("8B").pack
+"""A status packet carrying one word: header, id, length 4, error, the two bytes, checksum."""
 
 
 class Instructions:
@@ -81,10 +84,21 @@ class Instructions:
         reply_id, level = self._id, self._level
         memory = self.memory
         end = address + count
-        if count == 2 and end <= self.table.size:  # one word: the usual READ
-            data: bytes | tuple[int, ...] = (memory[address], memory[address + 1])
-            error = 0
-        elif count == 0 or end > self.table.size:
+        if count == 2 and end <= self.table.size:  # one word: the usual READ, in one pack
+            low, high = memory[address], memory[address + 1]
+            if self._alarm_stale:
+                self._check_shutdown()
+            if level < 1:
+                return None
+            error = self._alarm  # error_state(), inline
+            if not memory[_MIN_VOLTS] <= memory[_VOLTS] <= memory[_MAX_VOLTS]:
+                error |= ErrorFlag.INPUT_VOLTAGE
+            if memory[_TEMP] > memory[_TEMP_LIMIT]:
+                error |= ErrorFlag.OVERHEATING
+            return _WORD_STATUS(0xFF, 0xFF, reply_id, 4, error, low, high,
+                                ~(reply_id + 4 + error + low + high) & 0xFF)
+        data: bytes
+        if count == 0 or end > self.table.size:
             error, data = int(ErrorFlag.RANGE), b""
         else:
             error, data = 0, bytes(memory[address:end])  # (before any shutdown, as handle())

@@ -22,6 +22,8 @@ from hexa.protocol.errors import decode_error, decode_error2
 from hexa.protocol.instructions import Instruction
 from hexa.protocol.packet import Packet
 
+_SYNC_WRITE = int(Instruction.SYNC_WRITE)
+
 _HEADER1 = p1.HEADER
 _checksum_holds1 = p1.checksum_holds
 
@@ -264,15 +266,22 @@ class Protocol1(Codec):
         return p1.encode_instruction(servo_id, Instruction.READ, bytes((address, count)))
 
     def sync_write(self, address: int, size: int, blocks: Mapping[int, bytes]) -> bytes:
-        params = bytearray((address, size))
+        # the packet framed here, in one buffer: header, broadcast id, length, SYNC WRITE,
+        # address, size, each id and its data, checksum (what encode_instruction gives)
+        packet = bytearray((0xFF, 0xFF, self.broadcast_id, 0, _SYNC_WRITE, address, size))
+        max_id = p1.MAX_ID
         for servo_id, data in blocks.items():
-            self.check_id(servo_id)
-            params.append(servo_id)
-            params += data
-        if len(params) > p1.MAX_PARAMS:
+            if not 0 <= servo_id <= max_id:
+                self.check_id(servo_id)
+            packet.append(servo_id)
+            packet += data
+        n = len(packet) - 5  # the parameters
+        if n > p1.MAX_PARAMS:
             raise ValueError(
                 f"SYNC WRITE of {len(blocks)} servos exceeds {p1.MAX_PARAMS} parameters")
-        return p1.encode_instruction(self.broadcast_id, Instruction.SYNC_WRITE, params)
+        packet[3] = n + 2
+        packet.append(~sum(packet, 2 * -0xFF) & 0xFF)  # the body's: less the header
+        return bytes(packet)
 
     def bulk_read(self, reads: Sequence[tuple[int, int, int]]) -> bytes:
         """MX series' BULK READ: ``00`` then ``count id address`` per servo."""
