@@ -8,7 +8,8 @@ uniformly from ``[0, max_slope_deg]`` toward a uniform random direction. Default
 0–6 cm, slopes ≤ 15°) keep every step below the robot's foot lift and its trunk clearance
 (stance height 9 cm). The blocks are boxes reaching below the floor, so no gaps open under
 tilted tops. ``spawn_at`` (metres along the track) starts the robot on the blocks instead of
-before them.
+before them. ``mirror`` builds the same seed's track mirrored across its centre line (y → −y):
+a mirror-symmetric robot and gait walk it to the mirror image of the seed's walk.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class MockupTerrain(Terrain):
         start: float = 0.30,
         spawn_at: float | None = None,
         friction: float = 0.9,
+        mirror: bool = False,
     ) -> None:
         if not 0 < block <= min(length, width):
             raise ValueError(f"block {block} m must be positive and fit the track")
@@ -55,7 +57,10 @@ class MockupTerrain(Terrain):
         self.length, self.width, self.block = length, width, block
         self.min_height, self.max_height = min_height, max_height
         self.max_slope = math.radians(max_slope_deg)
+        if not isinstance(mirror, bool):
+            raise ValueError(f"mirror must be true or false, got {mirror!r}")
         self.start, self.spawn_at, self.friction = start, spawn_at, friction
+        self.mirror = mirror
         self.nx = max(1, round(length / block))
         self.ny = max(1, round(width / block))
         self.heights: NDArray[np.float64] = np.zeros((self.nx, self.ny))
@@ -73,6 +78,10 @@ class MockupTerrain(Terrain):
         self.heights = rng.uniform(self.min_height, self.max_height, (self.nx, self.ny))
         slopes = rng.uniform(0.0, self.max_slope, (self.nx, self.ny))
         azimuths = rng.uniform(0.0, math.tau, (self.nx, self.ny))
+        if self.mirror:  # the same draws, block (i, j) moved to (i, ny-1-j), its tilt mirrored
+            self.heights = self.heights[:, ::-1].copy()
+            slopes = slopes[:, ::-1]
+            azimuths = (-azimuths[:, ::-1]) % math.tau
         half = self.block / 2
         for i in range(self.nx):
             for j in range(self.ny):
