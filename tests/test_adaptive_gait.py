@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import asyncio
+import json
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from hexa.cli.main import main
 from hexa.errors import ConfigError
 from hexa.events import FootStrike, NoGround, PhaseChange
 from hexa.gaits.feasibility import check_t_con, smallest_t_con_ms, step_budget
@@ -148,3 +150,24 @@ def test_bad_gait_parameters_name_their_field(params: dict[str, Any], field: str
     with pytest.raises(ConfigError) as info:
         _gait(params)
     assert info.value.field == field
+
+
+def test_a_walk_against_an_uncalibrated_threshold_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = tmp_path / "adaptive.yaml"
+    config.write_text(
+        f"robot: {ROUGH.parent / 'robot.yaml'}\n"
+        "backend: {kind: sim, sim: {terrain: {name: flat}}}\n"
+        "gait: {name: adaptive, t_con_ms: 4.0}\n"
+        "calibration: {epsilon_ticks: {lf: 21.0}}\n"
+    )
+    assert main(["run", str(config), "--duration", "0.5", "--json"]) == 0
+    err = capsys.readouterr().err
+    warned = [json.loads(line) for line in err.splitlines()
+              if "contact_uncalibrated" in line]
+    assert len(warned) == 1 and warned[0]["legs"] == ["lm", "lr", "rf", "rm", "rr"]
+    assert warned[0]["epsilon"] == 8.0 and "hexa calibrate" in warned[0]["hint"]
+    # the shipped adaptive walk has every leg calibrated
+    assert main(["run", str(ROUGH), "--duration", "0.5", "--json"]) == 0
+    assert "contact_uncalibrated" not in capsys.readouterr().err

@@ -282,6 +282,23 @@ class Robot:
             await self.aclose()
             raise
 
+    def _say_if_uncalibrated(self) -> None:
+        """Warn (``contact_uncalibrated``) as a walk starts when the contact detector judges
+        some legs against the default ε: a threshold holds for one setup only, and a default
+        too small for it strikes in mid-air (the position-error detector's free-swing error
+        at t_con 4 ms is 14–25 ticks)."""
+        if self.detector is None:
+            return
+        calibration = self.config.calibration
+        legs = [leg.name for leg in self.config.robot.legs
+                if leg.name not in calibration.epsilon_ticks]
+        if legs:
+            _log.warning(
+                "contact_uncalibrated", legs=legs, epsilon=calibration.default_epsilon_ticks,
+                hint="`hexa calibrate CONFIG` measures ε per leg for this setup "
+                     "(calibration.file)",
+            )
+
     async def aclose(self) -> None:
         """Stop the gait (cancelling it mid-phase if need be), the control loop and the bus."""
         with contextlib.suppress(Exception):
@@ -518,6 +535,7 @@ class Robot:
         if self.walking:
             raise RuntimeError("a gait is already running")
         self._stop_requested = False
+        self._say_if_uncalibrated()
         until = self._until(limits or WalkLimits())
         walking = self.gait.run(self.context, until)
         if self._watches_tilt:
