@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import os
 import selectors
+import time
 from pathlib import Path
 
 import pytest
@@ -20,8 +21,12 @@ def test_events_come_back_for_a_finite_zero_and_endless_wait() -> None:
             selector.register(r, selectors.EVENT_READ, "pipe")
             assert selector.select(0) == []
             assert selector.select(0.0005) == []  # nothing to read: the wait times out
+            t0 = time.monotonic()
+            # a long wait: its whole milliseconds in epoll_wait, ending no later than asked
+            assert selector.select(0.0025) == []
+            assert time.monotonic() - t0 >= 0.0019
             os.write(w, b"x")
-            for timeout in (0.0005, 0, None):
+            for timeout in (0.0005, 0.0025, 0, None):
                 ((key, events),) = selector.select(timeout)
                 assert (key.data, events) == ("pipe", selectors.EVENT_READ)
     finally:
@@ -54,6 +59,20 @@ def test_the_loop_fires_sub_millisecond_timers_in_order_and_wakes_on_a_descripto
         return order
 
     assert run_realtime(main()) == ["100us", "300us"]
+
+
+def test_a_timer_past_a_millisecond_never_fires_early() -> None:
+    # the whole milliseconds in epoll_wait (rounded down), the rest in select
+    async def main() -> list[float]:
+        loop = asyncio.get_running_loop()
+        late = []
+        for delay in (0.0027, 0.001, 0.0015, 0.0049):
+            t0 = loop.time()
+            await asyncio.sleep(delay)
+            late.append(loop.time() - t0 - delay)
+        return late
+
+    assert all(lateness >= -1e-6 for lateness in run_realtime(main()))
 
 
 @pytest.mark.skipif(not Path("/proc/self/timerslack_ns").exists(),

@@ -37,18 +37,34 @@ def tighten_timer_slack(nanoseconds: int = TIMER_SLACK_NS) -> bool:
     return False
 
 
+EPOLL_WAIT_FROM_S = 0.001
+"""A wait this long or longer goes to ``epoll_wait`` for its whole milliseconds [s]: one system
+call where the wait ends early (a reply before its deadline's timer), select for the rest."""
+
 _Epoll: type[selectors.BaseSelector] = getattr(selectors, "EpollSelector",
                                                selectors.DefaultSelector)
 
 
 class RealtimeSelector(_Epoll):  # type: ignore[valid-type,misc]
-    """epoll for readiness, select(2) for a finite wait: ``epoll_wait`` counts whole
-    milliseconds (a 350 µs timer would fire after 1 ms), so a positive timeout is waited in
-    ``select`` on the epoll descriptor itself, which keeps microseconds, and the events are
-    then taken with a zero-timeout ``epoll_wait``. Cheaper per loop iteration than a plain
-    :class:`selectors.SelectSelector` (no fd sets rebuilt on every call)."""
+    """epoll for readiness, select(2) for the sub-millisecond part of a finite wait:
+    ``epoll_wait`` counts whole milliseconds, rounding up (a 350 µs timer would fire after
+    1 ms). A wait of :data:`EPOLL_WAIT_FROM_S` or more goes to ``epoll_wait`` for its whole
+    milliseconds rounded down — one system call, and the usual case on a bus, whose reply
+    deadline timer stays armed while replies come early — and the loop comes back for the
+    rest; a shorter positive timeout is waited in ``select`` on the epoll descriptor itself,
+    which keeps microseconds, and the events are then taken with a zero-timeout
+    ``epoll_wait``. Cheaper per loop iteration than a plain :class:`selectors.SelectSelector`
+    (no fd sets rebuilt on every call)."""
 
     def select(self, timeout: float | None = None) -> list[tuple[selectors.SelectorKey, int]]:
+        if timeout is not None and timeout >= EPOLL_WAIT_FROM_S:
+            # the whole milliseconds of a long wait in epoll_wait alone, one system call (a
+            # bus keeps a reply deadline's timer armed: most waits are long and end early);
+            # the loop comes back for the rest, which select waits
+            whole_ms = max(1, int(timeout * 1e3))
+            events: list[tuple[selectors.SelectorKey, int]] = super().select(
+                (whole_ms - 0.5) * 1e-3)  # (epoll rounds it up to whole_ms)
+            return events
         if timeout is not None and timeout > 0:
             try:
                 readable, _, _ = select.select([self.fileno()], [], [], timeout)
@@ -57,8 +73,8 @@ class RealtimeSelector(_Epoll):  # type: ignore[valid-type,misc]
             if not readable:
                 return []
             timeout = 0
-        events: list[tuple[selectors.SelectorKey, int]] = super().select(timeout)
-        return events
+        events = super().select(timeout)
+        return events  # type: ignore[no-any-return]
 
 
 def realtime_loop() -> asyncio.AbstractEventLoop:
