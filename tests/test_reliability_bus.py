@@ -22,7 +22,7 @@ import asyncio
 
 import pytest
 
-from hexa.bus import Bus
+from hexa.bus import NO_RETRY, Bus
 from hexa.emulator import ServoChain
 from hexa.emulator.faults import ChainFaults, install_faults
 from hexa.errors import BusTimeout, ConfigError, ServoError
@@ -149,6 +149,22 @@ def test_a_read_to_end_by_a_time_it_easily_keeps_is_retried_as_usual() -> None:
 
     stats = run_virtual(main()).stats
     assert (stats.timeouts, stats.retries, stats.failures) == (1, 1, 0)
+
+
+def test_the_same_read_after_a_lost_one_may_take_its_late_reply() -> None:
+    # servo 1's replies come 5 ms late (timeout 3 ms): the READ gives up, the same READ just
+    # after it takes the late reply (the same answer), on the bus's fast path as usual
+    chain, _ = faulty_chain(FaultSpec(delay_ms=5.0), [1])
+
+    async def main() -> tuple[list[int], Bus]:
+        async with Bus(LoopbackTransport(chain), retry=NO_RETRY) as bus:
+            with pytest.raises(BusTimeout):
+                await bus.read(1, "PRESENT_POSITION")
+            return [await bus.read(1, "PRESENT_POSITION") for _ in range(3)], bus
+
+    values, bus = run_virtual(main())
+    assert values == [512, 512, 512]
+    assert bus.stats.failures == 1
 
 
 def test_a_late_reply_is_never_taken_for_another_register() -> None:

@@ -58,7 +58,6 @@ class FastRead:
             or bus._closing
             or bus._failure is not None
             or bus.echo
-            or (bus._late and servo_id in bus._late)
         ):  # the general path (which also raises what it should)
             return await BusOperations.read_bytes(bus, servo_id, address, count,
                                                   raise_on_error=raise_on_error, end_by=end_by)
@@ -75,6 +74,16 @@ class FastRead:
             if len(bus._read_plans) < 4096:
                 bus._read_plans[key] = plan
         packet, timeout = plan
+        late = bus._late
+        if late and servo_id in late:  # _outwait_late_reply's cases, inline
+            until, late_packet = late[servo_id]
+            if task.get_loop().time() >= until:
+                del late[servo_id]  # that reply can no longer come
+            elif late_packet != packet:  # a different request waits it out: the general path
+                return await BusOperations.read_bytes(bus, servo_id, address, count,
+                                                      raise_on_error=raise_on_error,
+                                                      end_by=end_by)
+            # else the same request, which may take the late reply (the same answer)
         # transact's fast path, then _execute's first attempt (its Transaction made only
         # when something needs it: a fallback to _execute, or a cancellation after the write)
         guard = bus._guard
