@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import io
 import json
+import threading
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 
@@ -171,3 +173,63 @@ def test_each_need_runs_once_first_then_the_costliest_run_that_is_ready() -> Non
     assert seen[-1] == (6, 6)
     # a spec with a need executes alone the same way
     assert execute(specs[0]) == results[0]
+
+
+RAN = threading.Event()
+
+
+def _mark(config: dict[str, object], seed: int) -> dict[str, object]:
+    """A run that says it has run (in this process: the inline executor)."""
+    if config["label"] == "late":
+        RAN.set()
+    return {"label": config["label"]}
+
+
+def test_an_experiment_is_drawn_while_the_next_runs_go_on(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # "quick" is complete after its one run; its plot waits for the next experiment's run.
+    # Drawn in the scheduling loop, that run would start only after the plot gave up.
+    here = f"{__name__}:"
+
+    class Quick:
+        DEFAULTS: ClassVar[dict[str, object]] = {}
+
+        @staticmethod
+        def plan(config: dict[str, object], seed: int) -> list[RunSpec]:
+            return [RunSpec(here + "_mark", {"label": "first"}, 0, cost=2.0)]
+
+        @staticmethod
+        def reduce(config: dict[str, object],
+                   results: list[dict[str, object]]) -> dict[str, object]:
+            return {"labels": [r["label"] for r in results]}
+
+        @staticmethod
+        def plot(doc: dict[str, object], out: Path) -> list[Path]:
+            drawn.append(RAN.wait(timeout=60))
+            return []
+
+    class Slow(Quick):
+        @staticmethod
+        def plan(config: dict[str, object], seed: int) -> list[RunSpec]:
+            return [RunSpec(here + "_mark", {"label": "late"}, 0, cost=1.0)]
+
+    drawn: list[bool] = []
+    RAN.clear()
+    monkeypatch.setattr(harness, "module", {"quick": Quick, "slow": Slow}.__getitem__)
+    written = harness.run_experiments(
+        [harness.Job("quick", {}), harness.Job("slow", {})], tmp_path, executor=InlineExecutor())
+    assert drawn == [True, True]
+    assert [doc["labels"] for _, doc in written] == [["first"], ["late"]]
+    assert json.loads((tmp_path / "quick.json").read_text())["labels"] == ["first"]
+
+
+def test_a_plot_that_fails_fails_the_batch(tmp_path: Path,
+                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    def broken(doc: dict[str, object], out: Path) -> list[Path]:
+        raise RuntimeError("no ink")
+
+    fig3 = harness.module("fig3")
+    monkeypatch.setattr(fig3, "plot", broken)
+    with pytest.raises(RuntimeError, match="no ink"):
+        run_experiment("fig3", tmp_path, config=FIG3, executor=InlineExecutor())

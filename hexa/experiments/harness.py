@@ -21,6 +21,7 @@ import copy
 import importlib
 import json
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
@@ -97,31 +98,44 @@ def run_experiments(
 
     All their runs share the executor's workers (:func:`~hexa.experiments.runner.schedule`:
     the calibrations first, once each, then longest first), so one experiment's last runs do
-    not leave the others' waiting. Returns the paths and documents in ``jobs`` order."""
+    not leave the others' waiting. Each experiment is written (its JSON, then its plots) on a
+    writer thread, one after the other in the order they complete, while the runs go on:
+    drawing never holds up the next run's start. Returns the paths and documents in ``jobs``
+    order."""
     planned = [(job, module(job.name).plan(job.config, job.seed)) for job in jobs]
     specs = [spec for _, plan in planned for spec in plan]
     owner = [j for j, (_, plan) in enumerate(planned) for _ in plan]
     first = [sum(len(plan) for _, plan in planned[:j]) for j in range(len(planned))]
     results: list[dict[int, Result]] = [{} for _ in planned]
-    out: dict[int, tuple[Path, dict[str, Any]]] = {}
+    out: dict[int, Future[tuple[Path, dict[str, Any]]]] = {}
 
-    def finish(j: int) -> None:
+    def write(j: int) -> tuple[Path, dict[str, Any]]:
         job, plan = planned[j]
         ordered = [results[j][i] for i in range(len(plan))]
-        path, doc = out[j] = _write(job, plan, ordered, Path(out_dir), plots)
+        path, doc = _write(job, plan, ordered, Path(out_dir), plots)
         if written is not None:
             written(path, doc)
+        return path, doc
 
-    for j, (_, plan) in enumerate(planned):
-        if not plan:
-            finish(j)
-    with executor or InlineExecutor() as ex:
-        for i, result in schedule(ex, specs, progress):
-            j = owner[i]
-            results[j][i - first[j]] = result
-            if len(results[j]) == len(planned[j][1]):
-                finish(j)
-    return [out[j] for j in range(len(planned))]
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="hexa-writer") as writer:
+        try:
+            for j, (_, plan) in enumerate(planned):
+                if not plan:
+                    out[j] = writer.submit(write, j)
+            with executor or InlineExecutor() as ex:
+                for i, result in schedule(ex, specs, progress):
+                    j = owner[i]
+                    results[j][i - first[j]] = result
+                    if len(results[j]) == len(planned[j][1]):
+                        out[j] = writer.submit(write, j)
+                    failed = next((f for f in out.values() if f.done() and f.exception()), None)
+                    if failed is not None:
+                        failed.result()  # a write that failed fails the batch now
+        except BaseException:
+            for future in out.values():
+                future.cancel()
+            raise
+    return [out[j].result() for j in range(len(planned))]
 
 
 def run_experiment(
