@@ -261,9 +261,9 @@ class World:
 
     def _ground_contacts(self) -> list[tuple[int, int]]:
         """(robot geom, ground geom) of every active contact with the ground."""
-        c, robot = self.data.contact, self._robot_flags
+        robot = self._robot_flags
         pairs = []
-        for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
+        for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
             if robot[g1] != robot[g2]:
                 pairs.append((g1, g2) if robot[g1] else (g2, g1))
         return pairs
@@ -284,9 +284,8 @@ class World:
         gap = z - self._foot_radius[i] - self.terrain.height_at(x, y)
         parts = self._leg_geoms[i]
         robot = self._robot_flags
-        c = self.data.contact
         touching = other = False
-        for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
+        for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
             r1 = robot[g1]
             if r1 == robot[g2]:
                 continue
