@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import importlib.metadata as md
 import inspect
+import os
+import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -54,6 +56,30 @@ class _Pluggy(pluggy.PluginManager):
         return opts
 
 
+_FOUND: dict[str, tuple[tuple[tuple[str, float], ...], list[md.EntryPoint]]] = {}
+"""Per group: the import path with each folder's modification time when its entry points were
+last looked for, and what was found then."""
+
+
+def _entry_points(group: str) -> list[md.EntryPoint]:
+    """The installed entry points of ``group``, by name. Reading every distribution's metadata
+    takes milliseconds, so they are looked for again only when the import path or a folder on
+    it has changed since (a distribution installed or removed changes its folder)."""
+    path = tuple((folder, _mtime(folder)) for folder in sys.path)
+    found = _FOUND.get(group)
+    if found is None or found[0] != path:
+        found = _FOUND[group] = (
+            path, sorted(md.entry_points(group=group), key=lambda e: e.name))
+    return found[1]
+
+
+def _mtime(folder: str) -> float:
+    try:
+        return os.stat(folder or ".").st_mtime
+    except OSError:
+        return -1.0
+
+
 class PluginManager:
     """hexa's plugins: load them, block them, look up and build role offerings.
 
@@ -93,7 +119,7 @@ class PluginManager:
 
     def load_entry_points(self, group: str = PROJECT) -> None:
         """Import and register every entry point in ``group`` that is not blocked."""
-        for ep in sorted(md.entry_points(group=group), key=lambda e: e.name):
+        for ep in _entry_points(group):
             if ep.name in self.blocked or self._pm.has_plugin(ep.name):
                 continue
             dist = ep.dist.name if ep.dist is not None else "?"
