@@ -53,6 +53,10 @@ def test_human_summary(capsys: pytest.CaptureFixture[str]) -> None:
         (["--duration", "soon"], "--duration: 'soon' is not a number of seconds"),
         (["--duration", "-3"], "--duration: -3 must be positive"),
         (["--port", "/dev/hexa-no-such-port"], "/dev/hexa-no-such-port: cannot open"),
+        (["--seed", "two"], "--seed: 'two' is not a whole number"),
+        (["--seed", "-1"], "--seed: -1 must not be negative"),
+        (["--seed", "2", "--port", "/dev/hexa-no-such-port"],
+         "--seed: the terrain seed is the twin's; a run over --port has none"),
     ],
 )
 def test_user_errors_are_one_line_exit_2(
@@ -61,6 +65,23 @@ def test_user_errors_are_one_line_exit_2(
     assert main(["run", FLAT, *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
+
+
+def test_seed_walks_the_twin_on_that_terrain_seed(capsys: pytest.CaptureFixture[str]) -> None:
+    from hexa.runtime.runner import run, session
+
+    rough = str(ROOT / "config" / "sim-rough.yaml")
+    assert main(["run", rough, "--seed", "3", "--duration", "1.5", "--json"]) == 0
+    by_option = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    by_config = run(session, rough, overrides={
+        "backend.sim.seed": 3, "run.duration_s": 1.5, "run.distance_m": None,
+        "run.gait_cycles": None}).as_dict()
+    default = run(session, rough, overrides={
+        "run.duration_s": 1.5, "run.distance_m": None, "run.gait_cycles": None}).as_dict()
+    for summary in (by_option, by_config, default):
+        del summary["wall_time_s"]
+    assert by_option == by_config  # the twin's true pose and contacts on terrain seed 3
+    assert by_option != default
 
 
 def test_unknown_config_field_is_named(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -50,6 +50,10 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--duration", metavar="S", help="walk S seconds instead of the config's run limits"
     )
+    parser.add_argument(
+        "--seed", metavar="N",
+        help="the twin's terrain seed (backend.sim.seed) instead of the config's",
+    )
     add_robot_arguments(parser)
     parser.add_argument(
         "--realtime", action="store_true", help="pace the twin to the wall clock (steering by hand)"
@@ -63,6 +67,21 @@ def register(subparsers: Any) -> None:
     add_bus_wait_argument(parser, default=None)
     add_live_arguments(parser)
     parser.set_defaults(func=run)
+
+
+def _seed(text: str | None, port: str | None) -> dict[str, Any]:
+    if text is None:
+        return {}
+    if port is not None:
+        raise ConfigError("the terrain seed is the twin's; a run over --port has none",
+                          field="--seed")
+    try:
+        value = int(text)
+    except ValueError:
+        raise ConfigError(f"{text!r} is not a whole number", field="--seed") from None
+    if value < 0:
+        raise ConfigError(f"{text} must not be negative", field="--seed")
+    return {"backend.sim.seed": value}
 
 
 def _duration(text: str | None) -> dict[str, Any]:
@@ -118,7 +137,8 @@ class Progress:
 
 
 def run(args: argparse.Namespace) -> int:
-    overrides = {**_duration(args.duration), **transport_overrides(args)}
+    overrides = {**_duration(args.duration), **_seed(args.seed, args.port),
+                 **transport_overrides(args)}
     if args.bus_wait is not None:
         overrides["bus.wait"] = args.bus_wait
     live = live_options(args)
