@@ -70,10 +70,11 @@ class FastRead:
                 return await BusOperations.read_bytes(bus, servo_id, address, count,
                                                       raise_on_error=raise_on_error,
                                                       end_by=end_by)
-            plan = (packet, bus.timeout_for(len(packet), servo_id, count))
+            plan = (packet, bus.timeout_for(len(packet), servo_id, count),
+                    bus.reply_floor(len(packet), servo_id, count))
             if len(bus._read_plans) < 4096:
                 bus._read_plans[key] = plan
-        packet, timeout = plan
+        packet, timeout, floor = plan
         late = bus._late
         if late and servo_id in late:  # _outwait_late_reply's cases, inline
             until, late_packet = late[servo_id]
@@ -111,7 +112,7 @@ class FastRead:
             rec.bytes_tx += len(packet)
             deadline = start + timeout
             if end_by is not None and end_by < deadline:  # Transaction.end_by: cut short
-                if end_by >= start + bus.reply_floor(len(packet), servo_id, count):
+                if end_by >= start + floor:  # (bus.reply_floor, kept in the plan)
                     deadline = end_by
                 else:  # it cannot end by then at all: it runs as usual
                     end_by = None
