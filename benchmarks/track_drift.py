@@ -16,11 +16,12 @@ trunk's displacement across the start heading in each step is split exactly into
 
 Both are summed over the walk and split by phase (``lift``: the swing-up; ``forward``;
 ``down``: settle and swing-down; ``shift``: the body shift), and the lift's share by which
-group lifts. Beside them: ``rise_left``, the mean slope of the ground under the stance feet
-across the track (∂h/∂y at each stance foot at each step's start, feet on a block's edge
-left out; positive: the block tops rise to the left, so a foot sliding down them slides
-right), and its correlation with ``lateral_m`` over the seeds. ``--mirror`` walks each seed's
-track mirrored (terrain ``mirror``). Runs one after the other (one CPU-heavy job).
+group lifts (and, in ``--json``, each stance foot's mean slide in a lift). Beside them:
+``rise_left``, the mean slope of the ground under the stance feet across the track (∂h/∂y at
+each stance foot at each step's start, feet on a block's edge left out; positive: the block
+tops rise to the left, so a foot sliding down them slides right), and its correlation with
+``lateral_m`` over the seeds. ``--mirror`` walks each seed's track mirrored (terrain
+``mirror``). Runs one after the other (one CPU-heavy job).
 
 Usage: ``.venv/bin/python benchmarks/track_drift.py [--seeds 0-9] [--mirror] [--json FILE]``.
 """
@@ -102,6 +103,7 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
     totals = {"trunk": 0.0, "slide": 0.0, "legs": 0.0}
     phases: dict[str, dict[str, float]] = {}
     lifts: dict[str, list[float]] = {}
+    lift_feet: dict[str, list[float]] = {}
     for a_t, b_t in itertools.pairwise(leveled):
         group = sorted({m[2] for m in marks if m[1] == "swing_up" and a_t <= m[0] < b_t
                         and m[2] is not None})
@@ -130,6 +132,8 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
                  trunk, feet, stance, i, j)
             if name == "lift":
                 lifts.setdefault("+".join(group), []).append(float(trunk[j] - trunk[i]))
+                for k in stance:
+                    lift_feet.setdefault(legs[k], []).append(float(feet[j, k] - feet[i, k]))
     s = rec["summary"]
     return {
         "seed": rec["seed"], "reason": s["reason"], "distance_m": s["distance_m"],
@@ -137,6 +141,8 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
         **{k: round(v, 4) for k, v in totals.items()},
         "phases": {p: {k: round(v, 4) for k, v in d.items()} for p, d in phases.items()},
         "lift_by_group_mm": {g: round(1000 * float(np.mean(v)), 2) for g, v in lifts.items()},
+        "lift_slide_by_leg_mm": {leg: round(1000 * float(np.mean(v)), 2)
+                                 for leg, v in lift_feet.items()},
         "rise_left": round(float(np.mean(rises)), 5),
     }
 
