@@ -3,6 +3,7 @@ the bit: alone through every branch of the law, and inside a contact detector's 
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import subprocess
@@ -64,6 +65,26 @@ def test_a_swing_down_and_back_matches_to_the_bit() -> None:
     params = ServoModelConfig().model_copy(update={"nominal_load_inertia": 1.5e-3})
     goals = [max(300, 700 - 3 * k) for k in range(150)] + [700] * 60 + [690] * 200
     assert _follow(_pair(700, params), goals, 0.004) > 100
+
+
+@needs_compiled
+def test_a_copy_steps_its_own_bank_as_python_does() -> None:
+    # what the predictive detector's model of the latest landings is: a deep copy of the
+    # shafts, commanded on its own (a copy stepping the original's arrays would move both)
+    compiled, python = _pair(700)
+    for shaft in (compiled, python):
+        shaft.command(600, 0.004)
+        shaft.position_at(0.010)
+    copies = [copy.deepcopy(shaft) for shaft in (compiled, python)]
+    assert copies[0].compiled and not copies[1].compiled
+    for original, clone in ((compiled, copies[0]), (python, copies[1])):
+        clone.command(400, 0.012)
+        original.command(650, 0.012)
+        clone.position_at(0.06)
+        original.position_at(0.06)
+    assert _state(copies[0]) == _state(copies[1])
+    assert _state(compiled) == _state(python)
+    assert copies[0].position < compiled.position < 700  # each went its own way
 
 
 @needs_compiled

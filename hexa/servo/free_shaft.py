@@ -18,6 +18,7 @@ the extension.
 
 from __future__ import annotations
 
+import copy
 import importlib
 import math
 import os
@@ -143,14 +144,28 @@ class FreeShaft(_Shaft):
         self._damping = (float(bank.damping) if bank.enabled[0] else 0.0) + p.viscous_friction
         self._duty = bank.control_one
         self._settled = bank.settled
-        self._steps: Any = None
+        self._steps: Any = self._compiled_steps() if compiled and compiled_available() else None
         """The compiled steps' ``run`` (:mod:`hexa.servo._free_shaft`), ``None``: Python."""
-        if compiled and compiled_available():
-            self._steps = _INTEGRATOR((
-                bank.goal, bank.setpoint, bank._step_lo, bank._step_hi, bank._idle,
-                bank.margin_cw, bank.margin_ccw, bank._gain_cw, bank._gain_ccw, bank.punch,
-                bank.limit, bank.wheel, bank.wheel_duty, bank._driven, bank.duty, bank.enabled,
-            )).run
+
+    def _compiled_steps(self) -> Any:
+        """``run`` of an integrator over this shaft's own bank (it holds the bank's arrays)."""
+        bank = self.bank
+        return _INTEGRATOR((
+            bank.goal, bank.setpoint, bank._step_lo, bank._step_hi, bank._idle,
+            bank.margin_cw, bank.margin_ccw, bank._gain_cw, bank._gain_ccw, bank.punch,
+            bank.limit, bank.wheel, bank.wheel_duty, bank._driven, bank.duty, bank.enabled,
+        )).run
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> FreeShaft:
+        """A copy with a bank of its own, and compiled steps over that bank (the integrator
+        holds the arrays it steps, so a copy sharing it would step the original's)."""
+        clone = type(self).__new__(type(self))
+        memo[id(self)] = clone
+        for name, value in self.__dict__.items():
+            if name != "_steps":
+                setattr(clone, name, copy.deepcopy(value, memo))
+        clone._steps = clone._compiled_steps() if self._steps is not None else None
+        return clone
 
     @property
     def compiled(self) -> bool:
