@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -95,6 +96,8 @@ class World:
             else None
         )
         """The compiled physics loop (:mod:`hexa.sim.stepper`), ``None``: steps in Python."""
+        self._stepper_bank = cast(AX12Bank, self.law)
+        """The bank the compiled loop steps (an AX-12A bank wherever there is the loop)."""
         self._leg_geoms = [
             frozenset(g for g in range(self.model.ngeom)
                       if (self.model.geom(g).name or "").startswith(f"{leg}_")) - {foot}
@@ -206,7 +209,7 @@ class World:
             for _ in range(target - self.steps):
                 step()
             return
-        bank = self.bank
+        bank = self._stepper_bank
         while self.steps < target:
             steps = self.steps + stepper.run(
                 target - self.steps, self.steps, bank._profiled, bank._any_wheel
@@ -258,9 +261,9 @@ class World:
 
     def _ground_contacts(self) -> list[tuple[int, int]]:
         """(robot geom, ground geom) of every active contact with the ground."""
-        c, robot = self.data.contact, self._robot_flags
+        robot = self._robot_flags
         pairs = []
-        for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
+        for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
             if robot[g1] != robot[g2]:
                 pairs.append((g1, g2) if robot[g1] else (g2, g1))
         return pairs
@@ -281,9 +284,8 @@ class World:
         gap = z - self._foot_radius[i] - self.terrain.height_at(x, y)
         parts = self._leg_geoms[i]
         robot = self._robot_flags
-        c = self.data.contact
         touching = other = False
-        for g1, g2 in zip(c.geom1.tolist(), c.geom2.tolist(), strict=True):
+        for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
             r1 = robot[g1]
             if r1 == robot[g2]:
                 continue
