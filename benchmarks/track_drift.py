@@ -21,9 +21,13 @@ group lifts (and, in ``--json``, each stance foot's mean slide in a lift). Besid
 each stance foot at each step's start, feet on a block's edge left out; positive: the block
 tops rise to the left, so a foot sliding down them slides right), and its correlation with
 ``lateral_m`` over the seeds. ``--mirror`` walks each seed's track mirrored (terrain
-``mirror``). Runs one after the other (one CPU-heavy job).
+``mirror``). ``--set KEY=VALUE`` overrides a field of the config (a dotted key, a YAML value),
+e.g. the twin's friction model, ``--set backend.sim.contact.cone=elliptic``. Each row also
+gives the run's walk time and the CPU seconds of the whole run (``cpu_s``). Runs one after the
+other (one CPU-heavy job).
 
-Usage: ``.venv/bin/python benchmarks/track_drift.py [--seeds 0-9] [--mirror] [--json FILE]``.
+Usage: ``.venv/bin/python benchmarks/track_drift.py [--seeds 0-9] [--mirror] [--set KEY=VALUE]
+[--json FILE]``.
 """
 
 from __future__ import annotations
@@ -32,10 +36,14 @@ import argparse
 import itertools
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
+
+from hexa.errors import ConfigError
 
 CONFIG = Path(__file__).resolve().parent.parent / "config" / "sim-rough.yaml"
 PHASES = {"swing_up": "lift", "swing_forward": "forward", "swing_down": "down"}
@@ -45,9 +53,11 @@ MAX_RISE = 0.3
 """A steeper difference straddles a block's edge (the tops tilt by at most 15°): skipped."""
 
 
-def record(seed: int, config: Path = CONFIG, *, mirror: bool = False) -> dict[str, Any]:
-    """Walk ``config`` on terrain ``seed`` (mirrored with ``mirror``); the run summary, the
-    per-tick truth and the terrain's ``height_at``."""
+def record(seed: int, config: Path = CONFIG, *, mirror: bool = False,
+           overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Walk ``config`` on terrain ``seed`` (mirrored with ``mirror``, ``overrides`` on top);
+    the run summary, the per-tick truth, the terrain's ``height_at`` and the run's CPU
+    seconds."""
     from hexa.events import Event, LevelingDone, PhaseChange
     from hexa.runtime.robot import Robot
     from hexa.runtime.runner import run, session
@@ -79,11 +89,13 @@ def record(seed: int, config: Path = CONFIG, *, mirror: bool = False) -> dict[st
         return {"legs": list(world.rm.legs), "summary": summary.as_dict(),
                 "height_at": world.terrain.height_at}
 
-    overrides: dict[str, Any] = {"backend.sim.seed": seed}
+    fields: dict[str, Any] = {**(overrides or {}), "backend.sim.seed": seed}
     if mirror:
-        overrides["backend.sim.terrain.params"] = {"mirror": True}
-    out = run(main, config, overrides=overrides)
-    out.update(seed=seed, heading=start["heading"], ticks=ticks, marks=marks)
+        fields["backend.sim.terrain.params"] = {"mirror": True}
+    cpu = time.process_time()
+    out = run(main, config, overrides=fields)
+    out.update(seed=seed, heading=start["heading"], ticks=ticks, marks=marks,
+               cpu_s=time.process_time() - cpu)
     return out
 
 
@@ -138,6 +150,7 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
     return {
         "seed": rec["seed"], "reason": s["reason"], "distance_m": s["distance_m"],
         "lateral_m": s["lateral_m"], "yaw_deg": s["yaw_deg"], "steps": len(leveled) - 1,
+        "walk_time_s": s["walk_time_s"], "cpu_s": round(rec["cpu_s"], 2),
         **{k: round(v, 4) for k, v in totals.items()},
         "phases": {p: {k: round(v, 4) for k, v in d.items()} for p, d in phases.items()},
         "lift_by_group_mm": {g: round(1000 * float(np.mean(v)), 2) for g, v in lifts.items()},
@@ -160,26 +173,44 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="0-9", help="terrain seeds, e.g. 0-9 or 2,4,9")
     parser.add_argument("--mirror", action="store_true", help="walk each track mirrored")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a config field (dotted key, YAML value); repeatable")
     parser.add_argument("--json", type=Path, help="write the per-seed figures here")
     args = parser.parse_args()
     seeds = _seeds(args.seeds)
+    overrides = _overrides(args.set, parser)
     rows = []
     print("seed  reason  lateral_m  across = slide + legs [cm]  lift slide  down slide  "
-          "rise_left  lift by group [mm]")
+          "rise_left  lift by group [mm]  walk [s]  CPU [s]")
     for seed in seeds:
-        d = decompose(record(seed, mirror=args.mirror))
+        try:
+            rec = record(seed, mirror=args.mirror, overrides=overrides)
+        except ConfigError as exc:
+            parser.error(str(exc))
+        d = decompose(rec)
         rows.append(d)
         ph = d["phases"]
         groups = "  ".join(f"{g} {v:+.1f}" for g, v in sorted(d["lift_by_group_mm"].items()))
         print(f"{seed:4d}  {d['reason']:6s}  {d['lateral_m']:+.3f}     {100 * d['trunk']:+6.1f} = "
               f"{100 * d['slide']:+6.1f} + {100 * d['legs']:+5.1f}      "
               f"{100 * ph['lift']['slide']:+6.1f}      {100 * ph['down']['slide']:+6.1f}    "
-              f"{100 * d['rise_left']:+5.2f} %  {groups}", flush=True)
+              f"{100 * d['rise_left']:+5.2f} %  {groups}  {d['walk_time_s']:6.1f}  "
+              f"{d['cpu_s']:5.1f}", flush=True)
     if len(rows) > 2:
         r = np.corrcoef([d["rise_left"] for d in rows], [d["lateral_m"] for d in rows])[0, 1]
         print(f"correlation of rise_left with lateral_m over {len(rows)} seeds: {r:+.2f}")
     if args.json is not None:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
+
+
+def _overrides(items: list[str], parser: argparse.ArgumentParser) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            parser.error(f"--set {item!r}: expected KEY=VALUE")
+        out[key] = yaml.safe_load(value)
+    return out
 
 
 def _seeds(text: str) -> list[int]:

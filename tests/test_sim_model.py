@@ -108,3 +108,16 @@ def test_mockup_height_at_matches_the_geometry() -> None:
     normals = terrain.normals  # type: ignore[attr-defined]
     assert np.degrees(np.arccos(normals[..., 2])).max() <= 12 + 1e-9
     assert not math.isclose(heights.std(), 0.0)
+
+
+def test_contact_options_reach_the_compiled_model() -> None:
+    default = compile_model(ROBOT, SimConfig(), load_terrain("flat")).model.opt
+    assert (default.cone, default.impratio, default.noslip_iterations) == (
+        mujoco.mjtCone.mjCONE_PYRAMIDAL, 1.0, 0)
+    sim = SimConfig.model_validate(
+        {"contact": {"cone": "elliptic", "impratio": 10, "noslip_iterations": 3}})
+    opt = compile_model(ROBOT, sim, load_terrain("flat")).model.opt
+    assert (opt.cone, opt.impratio, opt.noslip_iterations) == (
+        mujoco.mjtCone.mjCONE_ELLIPTIC, 10.0, 3)
+    with pytest.raises(ValueError, match="cone"):
+        SimConfig.model_validate({"contact": {"cone": "round"}})

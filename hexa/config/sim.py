@@ -8,7 +8,7 @@ figures are the AX-12A datasheet's; friction, rotor inertia and thermal figures 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -65,6 +65,21 @@ class ServoModelConfig(_Model):
         return self.stall_torque * self.supply_voltage / 12.0
 
 
+class ContactConfig(_Model):
+    """How MuJoCo solves the robot's contacts with the ground: its friction cone and solver."""
+
+    cone: Literal["pyramidal", "elliptic"] = Field(
+        "pyramidal", description="friction cone: MuJoCo's four-sided pyramid or the round one"
+    )
+    impratio: float = Field(
+        1.0, ge=1, le=1000,
+        description="friction over normal impedance; > 1: less creep below the friction limit",
+    )
+    noslip_iterations: int = Field(
+        0, ge=0, le=100, description="passes of MuJoCo's no-slip post-solver (0: none)"
+    )
+
+
 class SimConfig(_Model):
     """The sim backend: what the twin simulates and how finely."""
 
@@ -78,6 +93,7 @@ class SimConfig(_Model):
         0.005, gt=0, le=1, description="hexa emulate --world: step the world this often idle"
     )
     servo: ServoModelConfig = ServoModelConfig()
+    contact: ContactConfig = ContactConfig()
 
     @model_validator(mode="after")
     def _divides(self) -> SimConfig:

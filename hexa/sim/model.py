@@ -217,6 +217,7 @@ def build_spec(robot: RobotDescription, sim: SimConfig, terrain: Terrain) -> muj
     spec.compiler.degree = False
     spec.option.timestep = sim.physics_dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    _contact_options(spec, sim)
     # One robot is one constraint island: discovering it every step costs ~4 % of mj_step
     # (instruction counts, flat and mock-up) and solving without it gives the same bits.
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
@@ -231,6 +232,17 @@ def build_spec(robot: RobotDescription, sim: SimConfig, terrain: Terrain) -> muj
             spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
     _add_sensors(spec)
     return spec
+
+
+CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+
+
+def _contact_options(spec: mujoco.MjSpec, sim: SimConfig) -> None:
+    """The friction model of ``sim.contact`` (see docs/simulation.md, *Contacts*)."""
+    contact = sim.contact
+    spec.option.cone = CONES[contact.cone]
+    spec.option.impratio = contact.impratio
+    spec.option.noslip_iterations = contact.noslip_iterations
 
 
 def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
