@@ -23,8 +23,8 @@ tops rise to the left, so a foot sliding down them slides right), and its correl
 ``lateral_m`` over the seeds. ``--mirror`` walks each seed's track mirrored (terrain
 ``mirror``). ``--set KEY=VALUE`` overrides a field of the config (a dotted key, a YAML value),
 e.g. the twin's friction model, ``--set backend.sim.contact.cone=elliptic``. Each row also
-gives the run's walk time and the CPU seconds of the whole run (``cpu_s``). Runs one after the
-other (one CPU-heavy job).
+gives the run's walk time, ``fell``, its ``contact`` truth (``--json``) and the CPU seconds of
+the whole run (``cpu_s``). Runs one after the other (one CPU-heavy job).
 
 Usage: ``.venv/bin/python benchmarks/track_drift.py [--seeds 0-9] [--mirror] [--set KEY=VALUE]
 [--json FILE]``.
@@ -150,7 +150,8 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
     return {
         "seed": rec["seed"], "reason": s["reason"], "distance_m": s["distance_m"],
         "lateral_m": s["lateral_m"], "yaw_deg": s["yaw_deg"], "steps": len(leveled) - 1,
-        "walk_time_s": s["walk_time_s"], "cpu_s": round(rec["cpu_s"], 2),
+        "walk_time_s": s["walk_time_s"], "fell": s["fell"], "contact": s.get("contact"),
+        "cpu_s": round(rec["cpu_s"], 2),
         **{k: round(v, 4) for k, v in totals.items()},
         "phases": {p: {k: round(v, 4) for k, v in d.items()} for p, d in phases.items()},
         "lift_by_group_mm": {g: round(1000 * float(np.mean(v)), 2) for g, v in lifts.items()},
