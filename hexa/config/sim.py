@@ -69,7 +69,7 @@ class ContactConfig(_Model):
     """How MuJoCo solves the robot's contacts with the ground: its friction cone and solver."""
 
     cone: Literal["pyramidal", "elliptic"] = Field(
-        "pyramidal", description="friction cone: MuJoCo's four-sided pyramid or the round one"
+        "pyramidal", description="friction cone: MuJoCo's four-sided pyramid, or Coulomb's"
     )
     impratio: float = Field(
         1.0, ge=1, le=1000,
