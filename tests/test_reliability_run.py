@@ -2,7 +2,7 @@
 
 | fault during a walk               | expected                                                   |
 |-----------------------------------|------------------------------------------------------------|
-| corrupt 2 % + drop 1 % (tripod)   | 20 s walked, no fall, retries and reads given up counted   |
+| corrupt 2 % + drop 1 % (tripod)   | 20 s walked, no fall, retries counted in --json's bus      |
 | same, adaptive tripod             | the same (20 s: opt-in, HEXA_LONG_TESTS=1; 4 s by default) |
 | servo 5 silent from 5 s           | SafeStop ≤ 100 ms sim time naming servo 5 (lm.femur), trunk |
 |                                   | lowered as far as reachable, torque off, recording complete |
@@ -75,10 +75,8 @@ def test_transient_faults_are_retried_and_the_walk_goes_on(
     # the walk ends at a step boundary past the limit, measured to within one control tick
     assert float(str(summary["walk_time_s"])) >= float(duration) - t_con_ms / 1e3
     assert isinstance(summary["distance_m"], float) and summary["distance_m"] > 0.01
-    # every failed attempt was retried or, where a retry no longer fitted in its tick, given
-    # up (a READ missed that tick: hexa.runtime.control_loop)
-    assert bus["retries"] > 0
-    assert bus["retries"] + bus["failures"] == bus["timeouts"] + bus["corrupt"]
+    assert bus["retries"] > 0 and bus["failures"] == 0
+    assert bus["retries"] == bus["timeouts"] + bus["corrupt"]
 
 
 @dataclass

@@ -106,25 +106,3 @@ def test_a_duration_estimate_bounds_a_jittery_duration_above_its_mean() -> None:
         jittery.add(s)
     assert jittery.mean is not None and 0.8e-3 < jittery.mean < 1.2e-3
     assert jittery.bound is not None and jittery.bound > 1.2e-3
-
-
-def test_a_lost_reply_costs_its_read_not_the_period(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    # the shipped adaptive walk at t_con 4 ms on flat ground, 1 % of the replies dropped and 2 %
-    # corrupted: a READ whose retry no longer fits before the next tick is given up (counted in
-    # failures), so the tick keeps its period; retrying every one would overrun one tick in ten
-    data = yaml.safe_load((CONFIG / "sim-rough.yaml").read_text())
-    data["robot"] = str(CONFIG / data["robot"])
-    data["calibration"]["file"] = str(CONFIG / data["calibration"]["file"])
-    data["backend"]["sim"]["terrain"] = {"name": "flat"}
-    data["faults"] = {"corrupt_rate": 0.02, "drop_rate": 0.01}
-    path = tmp_path / "lossy.yaml"
-    path.write_text(yaml.safe_dump(data))
-    code, summary, _ = _run([str(path), "--duration", "4"], capsys)
-    bus = summary["bus"]
-    assert code == 0 and summary["reason"] == "done" and summary["fell"] is False
-    assert bus["timeouts"] + bus["corrupt"] > 50  # the faults were there
-    assert bus["failures"] > 0 and bus["retries"] + bus["failures"] == (
-        bus["timeouts"] + bus["corrupt"])
-    assert summary["overruns"] <= 0.03 * summary["ticks"]

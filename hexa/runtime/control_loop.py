@@ -28,13 +28,6 @@ seldom exceeds it — whether it and the tick's remaining reads still end before
 deadline, and skips it otherwise. A tick on a slow port then keeps its period
 and the watchdog's rotation waits; where every tick has room (the twin) all are read.
 
-Every READ must end in time for the reads after it and the host's work (their bounds, as
-above): the bus cuts its reply deadline to that (``end_by``, never inside the reply's own
-window on the wire) and retries it only where a retry still fits, so a lost or corrupted reply
-costs that read, not the period. A READ that cannot end in time at all (a tick planned longer
-than the period, such as the start-up's read of every joint) runs as usual, with the full
-timeout and every retry.
-
 A read that fails after the bus's retries is left out of ``Tick.positions``, counted, and
 reported as a :class:`~hexa.events.Fault`; ``max_missed_reads`` consecutive failures of one servo
 end the loop with :class:`~hexa.errors.SafeStop`, which every waiter receives.
@@ -481,13 +474,6 @@ class ControlLoop:
         left = len(reads)
         first = written_at is not None
         before = now()
-        # each READ ends in time for the reads after it and the host's work (their bounds):
-        # its reply deadline is cut to that, and a retry made only where one still fits
-        read_s = self._read_s.bound
-        finite = end_by != float("inf") and read_s is not None  # (no READ timed yet: as usual)
-        host_s = self._host_s.bound or 0.0
-        if read_s is None:
-            read_s = 0.0
         for sid in order:
             if sid in spare:
                 if not self._room_for(left, first, before, end_by):
@@ -496,8 +482,7 @@ class ControlLoop:
             else:
                 left -= 1
             try:
-                value = await bus_read(
-                    sid, reg, end_by=end_by - host_s - left * read_s if finite else None)
+                value = await bus_read(sid, reg)
             except (BusTimeout, CorruptReply) as exc:
                 self._missed_read(sid, exc)
                 before = now()
