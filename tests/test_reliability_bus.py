@@ -7,8 +7,7 @@ injected faults, in virtual time (hexa.emulator.faults + hexa.faults).
 | delay past the timeout         | the retry of the same READ takes the late reply            |
 | late reply, another register   | waited out, never taken for the other register            |
 | delay past every attempt       | BusTimeout after 3 attempts                               |
-| delay, READ to end by a time   | BusTimeout at that time, one attempt; sooner than the reply's |
-|                                | own window: the full timeout and retries                  |
+| same READ after a lost one     | takes the late reply (the same answer)                    |
 | delay within the timeout       | every READ succeeds, later by the delay                   |
 | silence id@t                   | BusTimeout naming the servo after 3 attempts; others answer |
 | overload / overheat id@t       | error byte carries the flag, Torque Limit 0, shaft stops   |
@@ -109,51 +108,9 @@ def test_a_reply_delayed_past_every_attempt_is_a_bus_timeout() -> None:
     assert run_virtual(main()).stats.timeouts == 3
 
 
-def test_a_read_that_must_end_by_a_time_gives_up_there_without_a_retry_that_cannot_fit() -> None:
-    chain, _ = faulty_chain(FaultSpec(delay_ms=20.0), [1, 2])
-
-    async def main() -> tuple[float, float, float, Bus]:
-        loop = asyncio.get_running_loop()
-        async with Bus(LoopbackTransport(chain)) as bus:
-            floor = bus.reply_floor(8, 1, 2)
-            # what ControlLoop gives a READ: the tick's end less what still has to follow it
-            t0 = loop.time()
-            with pytest.raises(BusTimeout) as info:
-                await bus.read(1, "PRESENT_POSITION", end_by=t0 + 0.0015)
-            assert info.value.attempts == 1
-            cut = loop.time() - t0
-            # an end sooner than the reply could come at all is not a deadline it can keep:
-            # the READ runs as usual (full timeout, every retry)
-            t1 = loop.time()
-            with pytest.raises(BusTimeout) as info:
-                await bus.read(2, "PRESENT_POSITION", end_by=t1 + floor / 2)
-            assert info.value.attempts == 3
-            usual = loop.time() - t1
-        return cut, usual, floor, bus
-
-    cut, usual, floor, bus = run_virtual(main())
-    assert cut == pytest.approx(0.0015, abs=1e-5)
-    assert usual == pytest.approx(3 * bus.timeout_for(8, 2, 2))  # three whole attempts
-    assert floor == pytest.approx(660e-6 + 300e-6)  # wire time at 500 µs return delay + margin
-    assert (bus.stats.timeouts, bus.stats.retries, bus.stats.failures) == (4, 2, 2)
-
-
-def test_a_read_to_end_by_a_time_it_easily_keeps_is_retried_as_usual() -> None:
-    chain, _ = faulty_chain(FaultSpec(delay_ms=5.0), [1])  # timeout 3 ms, reply at 5.6 ms
-
-    async def main() -> Bus:
-        loop = asyncio.get_running_loop()
-        async with Bus(LoopbackTransport(chain)) as bus:
-            assert await bus.read(1, "PRESENT_POSITION", end_by=loop.time() + 0.02) == 512
-        return bus
-
-    stats = run_virtual(main()).stats
-    assert (stats.timeouts, stats.retries, stats.failures) == (1, 1, 0)
-
-
 def test_the_same_read_after_a_lost_one_may_take_its_late_reply() -> None:
     # servo 1's replies come 5 ms late (timeout 3 ms): the READ gives up, the same READ just
-    # after it takes the late reply (the same answer), on the bus's fast path as usual
+    # after it takes the late reply (the same answer)
     chain, _ = faulty_chain(FaultSpec(delay_ms=5.0), [1])
 
     async def main() -> tuple[list[int], Bus]:

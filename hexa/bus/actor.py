@@ -20,7 +20,7 @@ from hexa.bus.fast_read import FastRead
 from hexa.bus.retry import RetryPolicy
 from hexa.bus.settings import ServoSettings
 from hexa.bus.stats import BusStats, StatsRecorder
-from hexa.bus.timing import DEFAULT_RETURN_DELAY_S, Timing, transaction_wire_time
+from hexa.bus.timing import DEFAULT_RETURN_DELAY_S, Timing
 from hexa.bus.transaction import Transaction, TransactionRunner, TransportGuard
 from hexa.bus.wait import ReplyWait
 from hexa.errors import BusClosed, TransportError
@@ -32,9 +32,6 @@ from hexa.transports.base import Transport
 log = hexa_log.get_logger("hexa.bus")
 
 _OWNED: weakref.WeakSet[Transport] = weakref.WeakSet()
-REPLY_FLOOR_MARGIN_S = 0.0003
-"""What a reply deadline cut short (``end_by``) still allows beyond the transaction's wire time
-and the adapter latency: the operating system passing the bytes on [s]."""
 
 
 class Bus(FastRead, BusOperations, TransactionRunner):
@@ -79,8 +76,6 @@ class Bus(FastRead, BusOperations, TransactionRunner):
         self._timeouts: dict[tuple[int, int, float, float], float] = {}
         """Reply timeouts by (request bytes, reply parameters, return delay, adapter latency);
         forgotten when the timing changes."""
-        self._floors: dict[tuple[int, int, float, float], float] = {}
-        """:meth:`reply_floor` by the same keys."""
         self.echo = transport.echo if echo is None else echo
         self.raise_on_error = raise_on_error
         self.control_table = control_table
@@ -107,10 +102,9 @@ class Bus(FastRead, BusOperations, TransactionRunner):
         self._failure: BaseException | None = None
         self._log_debug = hexa_log.enabled("debug")
         self._quiet = False
-        self._read_plans: dict[tuple[int, int, int], tuple[bytes, float, float]] = {}
-        """The fast path's READ requests, their reply timeouts and reply floors
-        (:meth:`reply_floor`) by (servo id, address, count), made once; forgotten when a
-        setting they depend on changes."""
+        self._read_plans: dict[tuple[int, int, int], tuple[bytes, float]] = {}
+        """The fast path's READ requests and their reply timeouts by (servo id, address,
+        count), made once; forgotten when a setting they depend on changes."""
 
     # -- configuration --------------------------------------------------------------------
 
@@ -136,7 +130,6 @@ class Bus(FastRead, BusOperations, TransactionRunner):
     def timing(self, value: Timing) -> None:
         self._timing = value
         self._timeouts.clear()
-        self._floors.clear()
         self._read_plans.clear()
 
     def return_delay(self, servo_id: int) -> float:
@@ -185,21 +178,6 @@ class Bus(FastRead, BusOperations, TransactionRunner):
                 delay,
             )
         return timeout
-
-    def reply_floor(self, request_len: int, reply_id: int, reply_params: int) -> float:
-        """The shortest reply deadline (after the write) a transaction cut to end by a
-        deadline is given (``end_by``): the request, the servo's return delay and its status
-        packet on the wire, the adapter latency twice, and :data:`REPLY_FLOOR_MARGIN_S`. A
-        reply given up sooner could still be on the line when the next request goes out."""
-        latency = float(getattr(self._transport, "latency_s", 0.0))
-        delay = self.settings.return_delay(reply_id)
-        key = (request_len, reply_params, delay, latency)
-        floor = self._floors.get(key)
-        if floor is None:
-            floor = self._floors[key] = 2 * latency + REPLY_FLOOR_MARGIN_S + (
-                transaction_wire_time(request_len, self.codec.status_length(reply_params),
-                                      self._transport.baudrate, delay))
-        return floor
 
     def timeout_for_replies(self, request_len: int, expect: tuple[tuple[int, int], ...]) -> float:
         """The timeout of a request answered by the status packets ``expect`` (``(id, number
@@ -298,16 +276,12 @@ class Bus(FastRead, BusOperations, TransactionRunner):
         retry: RetryPolicy | None = None,
         timeout: float | None = None,
         optional: bool = False,
-        end_by: float | None = None,
     ) -> StatusPacket | None:
         """Send ``packet``; with ``reply_id`` wait for that servo's status packet carrying
         ``reply_params`` parameters, else only for the request's wire time.
 
         ``timeout`` overrides the computed reply timeout, ``retry`` the bus's policy; with
-        ``optional`` a missing reply returns ``None`` instead of raising. ``end_by`` (loop
-        time, a control tick's deadline) cuts each attempt's reply deadline to it — never
-        below :meth:`reply_floor` after the write — and allows a retry only where that much
-        still fits before it. Raises
+        ``optional`` a missing reply returns ``None`` instead of raising. Raises
         :class:`BusTimeout`, :class:`CorruptReply`, :class:`BusClosed` or the transport's
         :class:`TransportError`.
 
@@ -325,9 +299,6 @@ class Bus(FastRead, BusOperations, TransactionRunner):
             # finishes it (that attempt, then any retries) as it finishes a queued one
             # whose caller went away.
             txn = Transaction(None, packet, reply_id, reply_params, retry, timeout, optional)
-            if end_by is not None and reply_id is not None:
-                txn.end_by = end_by
-                txn.floor_s = self.reply_floor(len(packet), reply_id, reply_params)
             guard = self._guard
             self._busy = True
             loop = task.get_loop()
@@ -352,11 +323,9 @@ class Bus(FastRead, BusOperations, TransactionRunner):
                 if self._queue or self._closing or self._failure is not None:
                     self._wake()
         future: asyncio.Future[StatusPacket | None] = task.get_loop().create_future()
-        queued = Transaction(future, packet, reply_id, reply_params, retry, timeout, optional)
-        if end_by is not None and reply_id is not None:
-            queued.end_by = end_by
-            queued.floor_s = self.reply_floor(len(packet), reply_id, reply_params)
-        self._queue.append(queued)
+        self._queue.append(
+            Transaction(future, packet, reply_id, reply_params, retry, timeout, optional)
+        )
         if not self._busy:
             self._wake()
         return await future

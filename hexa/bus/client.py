@@ -54,7 +54,6 @@ class BusOperations(abc.ABC):
         retry: RetryPolicy | None = None,
         timeout: float | None = None,
         optional: bool = False,
-        end_by: float | None = None,
     ) -> StatusPacket | None: ...
 
     @abc.abstractmethod
@@ -142,11 +141,9 @@ class BusOperations(abc.ABC):
         return self._checked(status, raise_on_error)
 
     async def read_bytes(
-        self, servo_id: int, address: int, count: int, *, raise_on_error: bool | None = None,
-        end_by: float | None = None,
+        self, servo_id: int, address: int, count: int, *, raise_on_error: bool | None = None
     ) -> bytes:
-        """``count`` bytes of the control table from ``address``; ``end_by``: the loop time by
-        which the READ must end (see :meth:`transact`).
+        """``count`` bytes of the control table from ``address``.
 
         Raises :class:`ConfigError` if the servo's Status Return Level is 0 (no READ reply).
         """
@@ -156,19 +153,16 @@ class BusOperations(abc.ABC):
                 f"servo {servo_id}: Status Return Level 0 returns nothing to READ",
                 field="status_return_level",
             )
-        status = await self.transact(packet, servo_id, count, end_by=end_by)
+        status = await self.transact(packet, servo_id, count)
         assert status is not None
         return self._checked(status, raise_on_error).params
 
     async def read(
-        self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None,
-        end_by: float | None = None,
+        self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None
     ) -> int:
-        """The value of ``register`` (decoded little-endian by its size); ``end_by`` as for
-        :meth:`read_bytes`."""
+        """The value of ``register`` (decoded little-endian by its size)."""
         reg = register if type(register) is Register else self.register(register)
-        data = await self.read_bytes(servo_id, reg.address, reg.size,
-                                     raise_on_error=raise_on_error, end_by=end_by)
+        data = await self.read_bytes(servo_id, reg.address, reg.size, raise_on_error=raise_on_error)
         return int.from_bytes(data, "little")
 
     async def _write_like(

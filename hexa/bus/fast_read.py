@@ -28,24 +28,20 @@ class FastRead:
     ``read``."""
 
     async def read(
-        self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None,
-        end_by: float | None = None,
+        self, servo_id: int, register: Register | str, *, raise_on_error: bool | None = None
     ) -> int:
-        """The value of ``register`` (decoded little-endian by its size); ``end_by``: the loop
-        time by which the READ must end (``Bus.transact``)."""
+        """The value of ``register`` (decoded little-endian by its size)."""
         if type(register) is not Register:  # a name: the general path looks it up
             return await BusOperations.read(self, servo_id, register,  # type: ignore[arg-type]
-                                            raise_on_error=raise_on_error, end_by=end_by)
+                                            raise_on_error=raise_on_error)
         data = await self.read_bytes(servo_id, register.address, register.size,
-                                     raise_on_error=raise_on_error, end_by=end_by)
+                                     raise_on_error=raise_on_error)
         return int.from_bytes(data, "little")
 
     async def read_bytes(
-        self, servo_id: int, address: int, count: int, *, raise_on_error: bool | None = None,
-        end_by: float | None = None,
+        self, servo_id: int, address: int, count: int, *, raise_on_error: bool | None = None
     ) -> bytes:
-        """``count`` bytes of the control table from ``address``; ``end_by`` as for
-        :meth:`read`.
+        """``count`` bytes of the control table from ``address``.
 
         Raises :class:`ConfigError` if the servo's Status Return Level is 0 (no READ reply)."""
         bus: Bus = self  # type: ignore[assignment]
@@ -60,7 +56,7 @@ class FastRead:
             or bus.echo
         ):  # the general path (which also raises what it should)
             return await BusOperations.read_bytes(bus, servo_id, address, count,
-                                                  raise_on_error=raise_on_error, end_by=end_by)
+                                                  raise_on_error=raise_on_error)
         codec = bus.codec
         key = (servo_id, address, count)
         plan = bus._read_plans.get(key)
@@ -68,13 +64,11 @@ class FastRead:
             packet = codec.read(servo_id, address, count)  # checks the id and the range
             if bus.status_return_level(servo_id) < 1:  # the general path raises ConfigError
                 return await BusOperations.read_bytes(bus, servo_id, address, count,
-                                                      raise_on_error=raise_on_error,
-                                                      end_by=end_by)
-            plan = (packet, bus.timeout_for(len(packet), servo_id, count),
-                    bus.reply_floor(len(packet), servo_id, count))
+                                                      raise_on_error=raise_on_error)
+            plan = (packet, bus.timeout_for(len(packet), servo_id, count))
             if len(bus._read_plans) < 4096:
                 bus._read_plans[key] = plan
-        packet, timeout, floor = plan
+        packet, timeout = plan
         late = bus._late
         if late and servo_id in late:  # _outwait_late_reply's cases, inline
             until, late_packet = late[servo_id]
@@ -82,8 +76,7 @@ class FastRead:
                 del late[servo_id]  # that reply can no longer come
             elif late_packet != packet:  # a different request waits it out: the general path
                 return await BusOperations.read_bytes(bus, servo_id, address, count,
-                                                      raise_on_error=raise_on_error,
-                                                      end_by=end_by)
+                                                      raise_on_error=raise_on_error)
             # else the same request, which may take the late reply (the same answer)
         # transact's fast path, then _execute's first attempt (its Transaction made only
         # when something needs it: a fallback to _execute, or a cancellation after the write)
@@ -111,11 +104,6 @@ class FastRead:
             bus._attempt_start = start
             rec.bytes_tx += len(packet)
             deadline = start + timeout
-            if end_by is not None and end_by < deadline:  # Transaction.end_by: cut short
-                if end_by >= start + floor:  # (bus.reply_floor, kept in the plan)
-                    deadline = end_by
-                else:  # it cannot end by then at all: it runs as usual
-                    end_by = None
             written = True
             wait = bus._wait
             if wait is None:
@@ -131,8 +119,7 @@ class FastRead:
                 data = await wait.read(transport, loop.time(), window_end, deadline)
             reply = codec.usual_reply(data, servo_id, count)  # the parser was just cleared
             if reply is None:  # anything but the usual reply: _execute takes it from here
-                txn = _on_wire(bus, packet, servo_id, count, t0, timeout, deadline, parser.corrupt,
-                               end_by)
+                txn = _on_wire(packet, servo_id, count, t0, timeout, deadline, parser.corrupt)
                 status = await bus._execute(txn, loop, data)
                 assert status is not None
                 code, params = status.code, status.params
@@ -153,8 +140,8 @@ class FastRead:
         except asyncio.CancelledError:
             if written:  # it reached the wire: the actor finishes it
                 if txn is None:
-                    txn = _on_wire(bus, packet, servo_id, count, t0, timeout, deadline,
-                                   bus._parser.corrupt, end_by)
+                    txn = _on_wire(packet, servo_id, count, t0, timeout, deadline,
+                                   bus._parser.corrupt)
                 bus._queue.appendleft(txn)
             raise
         except TransportError as exc:
@@ -171,16 +158,13 @@ class FastRead:
 
 
 def _on_wire(
-    bus: Bus, packet: bytes, servo_id: int, count: int, t0: float, timeout: float,
-    deadline: float, corrupt_before: int, end_by: float | None,
+    packet: bytes, servo_id: int, count: int, t0: float, timeout: float, deadline: float,
+    corrupt_before: int,
 ) -> Transaction:
     """The Transaction of a READ whose first attempt is on the wire, as ``_write_attempt``
     leaves it (no echo); ``corrupt_before``: the parser's corrupt count, which nothing fed
     since the write."""
     txn = Transaction(None, packet, servo_id, count, None, None, False)
-    if end_by is not None:
-        txn.end_by = end_by
-        txn.floor_s = bus.reply_floor(len(packet), servo_id, count)
     txn.t0 = t0
     txn.timeout_s = timeout
     txn.attempts = 1

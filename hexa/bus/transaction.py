@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import abc
 import asyncio
-import math
 from collections.abc import Coroutine
 from typing import Any, Literal
 
@@ -35,8 +34,8 @@ class Transaction:
     actor can finish an attempt a cancelled caller left on the wire."""
 
     __slots__ = (
-        "attempts", "bad_length", "corrupt_before", "deadline", "echo_left", "end_by", "expect",
-        "floor_s", "future", "got", "on_wire", "only_corrupt", "optional", "packet", "reply_id",
+        "attempts", "bad_length", "corrupt_before", "deadline", "echo_left", "expect",
+        "future", "got", "on_wire", "only_corrupt", "optional", "packet", "reply_id",
         "reply_params", "retry", "t0", "timeout", "timeout_s",
     )
 
@@ -80,13 +79,6 @@ class Transaction:
         parameters)`` of each status packet, in order (``reply_id`` is the first's)."""
         self.got: list[StatusPacket] = []
         """The status packets of :attr:`expect` received so far in this attempt."""
-        self.end_by = math.inf
-        """Loop time by which the transaction must end (a control tick's): an attempt's reply
-        deadline is cut to it, never below :attr:`floor_s` after the write, and a retry is
-        made only where that much still fits before it. A request that cannot end by then
-        even at the floor runs as usual (its full timeout and retries)."""
-        self.floor_s = 0.0
-        """The shortest reply deadline after the write (``Bus.reply_floor``) when cut."""
 
 
 class TransportGuard:
@@ -239,9 +231,7 @@ class TransactionRunner(abc.ABC):
             else:
                 rec.corrupt += 1
             what: Literal["timeout", "corrupt"] = "timeout" if outcome == _TIMEOUT else "corrupt"
-            if not retry.should_retry(what, attempts) or (
-                loop.time() + txn.floor_s > txn.end_by
-            ):
+            if not retry.should_retry(what, attempts):
                 break
             rec.retries += 1
             if self._log_debug:
@@ -373,15 +363,7 @@ class TransactionRunner(abc.ABC):
                 per_byte = _BYTE_TIMES[baud] = byte_time(baud)
             txn.deadline = start + len(packet) * per_byte  # wire_time(len(packet), baud)
         else:
-            deadline = start + txn.timeout_s
-            end_by = txn.end_by
-            if end_by < deadline:  # cut to end by end_by, never inside the reply's own window
-                floor_end = start + txn.floor_s
-                if end_by >= floor_end or txn.attempts > 1:
-                    deadline = max(end_by, floor_end)
-                else:  # it cannot end by then at all: it runs as usual
-                    txn.end_by = math.inf
-            txn.deadline = deadline
+            txn.deadline = start + txn.timeout_s
 
     def _whole_reply(self, txn: Transaction, data: bytes) -> StatusPacket | None:
         """``data`` as the awaited status packet when it is exactly that, whole and valid,
