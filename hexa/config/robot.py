@@ -71,6 +71,7 @@ class JointServo(_Model):
         1023, ge=0, le=4095, description="highest allowed set point; default: the model's top"
     )
     _servo: ServoModel | None = PrivateAttr(None)
+    _scale: tuple[int, float] | None = PrivateAttr(None)
 
     @field_validator("model")
     @classmethod
@@ -88,18 +89,34 @@ class JointServo(_Model):
     @property
     def servo_model(self) -> ServoModel:
         """The joint's servo model (resolved by the robot description; AX-12A standalone)."""
-        return self._servo if self._servo is not None else servo_model(self.model or
-                                                                       DEFAULT_MODEL)
+        private = self.__pydantic_private__  # (read directly: BaseModel.__getattr__ is slow)
+        servo = private.get("_servo") if private is not None else None
+        return servo if servo is not None else servo_model(self.model or DEFAULT_MODEL)
+
+    def _centre_and_scale(self) -> tuple[int, float]:
+        """The model's ``center_tick`` and ``rad_per_tick``, kept once the model is resolved
+        (the gait converts every leg's angles at every tick)."""
+        private = self.__pydantic_private__
+        kept = private.get("_scale") if private is not None else None
+        if kept is not None:
+            return kept  # type: ignore[no-any-return]
+        m = self.servo_model
+        return m.center_tick, m.rad_per_tick
+
+    def resolve(self, model: ServoModel) -> None:
+        """Give the joint its model (the robot description does, validating itself)."""
+        self._servo = model
+        self._scale = (model.center_tick, model.rad_per_tick)
 
     def angle(self, tick: float) -> float:
         """Joint angle in radians for a position in ticks."""
-        m = self.servo_model
-        return self.direction * (tick - m.center_tick - self.offset) * m.rad_per_tick
+        center, rad = self._centre_and_scale()
+        return self.direction * (tick - center - self.offset) * rad
 
     def tick(self, angle: float) -> float:
         """Position in ticks (unrounded) for a joint angle in radians."""
-        m = self.servo_model
-        return m.center_tick + self.offset + self.direction * angle / m.rad_per_tick
+        center, rad = self._centre_and_scale()
+        return center + self.offset + self.direction * angle / rad
 
 
 class LinkDescription(_Model):
@@ -329,7 +346,7 @@ class RobotDescription(_Model):
                         f"{model.title}'s {model.max_tick + 1}-tick range"
                     )
                 _check_layout(model, servo_model(self.servo), f"{leg.name}.{joint}")
-                servo._servo = model
+                servo.resolve(model)
         return self
 
     @property

@@ -11,7 +11,7 @@ there. When every swinging leg has ended its swing (:class:`SwingOutcome`), the 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
 
 from hexa.events import FootStrike
@@ -114,8 +114,20 @@ class SwingDownStep:
         if tick.present:
             present = {name: {i: values[i] for i in positions if i in values}
                        for name, values in tick.present.items()}
-        return cls(swing, k, set_points, positions, tick.time, tick.written_at, times, present,
-                   at)
+        if cls is not SwingDownStep:  # a subclass: its own __init__
+            return cls(swing, k, set_points, positions, tick.time, tick.written_at, times,
+                       present, at)
+        step: SwingDownStep = _new(SwingDownStep)  # the frozen __init__'s work, slot by slot
+        _set_swing(step, swing)
+        _set_k(step, k)
+        _set_set_points(step, set_points)
+        _set_positions(step, positions)
+        _set_time(step, tick.time)
+        _set_written_at(step, tick.written_at)
+        _set_read_at(step, times)
+        _set_present(step, present)
+        _set_tick_read_at(step, at)
+        return step
 
     @property
     def leg(self) -> str:
@@ -125,6 +137,14 @@ class SwingDownStep:
         """The read position of one of this leg's joints, ``None`` if it was not read."""
         sid = self.swing.joint_id(joint)
         return None if sid is None else self.positions.get(sid)
+
+
+_new = object.__new__
+(_set_swing, _set_k, _set_set_points, _set_positions, _set_time, _set_written_at, _set_read_at,
+ _set_present, _set_tick_read_at) = (
+    SwingDownStep.__dict__[f.name].__set__ for f in fields(SwingDownStep))
+"""The slots' setters, in field order (:meth:`SwingDownStep.of_tick`: one step a swinging
+leg a tick, without the frozen ``__init__``'s ``object.__setattr__`` calls)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -23,6 +23,7 @@ punch) / (limit − punch)``: proportional to the load, the effect contact detec
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 
@@ -163,6 +164,15 @@ class AX12Bank:
         self._capped: set[int] = set()
         """Servos whose Moving Speed caps the set point's travel."""
 
+    def copy(self) -> AX12Bank:
+        """A bank of its own in the same state: every array, list and set copied (the
+        parameters shared: nothing changes them)."""
+        clone = copy.copy(self)
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray | list | set):
+                setattr(clone, name, value.copy())
+        return clone
+
     # -- settings ---------------------------------------------------------------------------
 
     def load(self, i: int, memory: Buffer) -> None:
@@ -197,6 +207,17 @@ class AX12Bank:
     def _load_motion(self, i: int, view: memoryview) -> None:
         goal = view[_GOAL] | view[_GOAL + 1] << 8
         speed = view[_SPEED] | view[_SPEED + 1] << 8
+        if self._speed_word[i] == speed and not self.wheel[i]:
+            # Moving Speed as loaded (and no wheel: load() resets the words when that
+            # changes): only the goal can change, clamped as below; cap and steps stay.
+            if self._goal_word[i] != goal:
+                self._goal_word[i] = goal
+                low, high = self._limits[i]
+                value = low if low > goal else goal  # min(max(goal, low), high)
+                self.goal[i] = high if high < value else value
+            if not self._profiled:
+                self.setpoint[...] = self.goal  # np.copyto, without its Python-level dispatch
+            return
         if self._goal_word[i] == goal and self._speed_word[i] == speed:
             if not self._profiled:
                 np.copyto(self.setpoint, self.goal)

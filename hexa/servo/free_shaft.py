@@ -167,6 +167,24 @@ class FreeShaft(_Shaft):
         clone._steps = clone._compiled_steps() if self._steps is not None else None
         return clone
 
+    def moved(self, position: int, start: float) -> FreeShaft:
+        """A new shaft as ``FreeShaft(position, self.params, dt=self.dt, start=start)``
+        would be, from this one before it was ever stepped or commanded: its bank copied,
+        the goal written as :meth:`command` writes it (only the goal differs from this
+        shaft's load: the same settings, the same state), held there — at a fraction of
+        building the bank and loading every setting."""
+        clone = copy.copy(self)
+        clone.bank = bank = self.bank.copy()
+        clone._image = image = self._image.copy()
+        clone.time, clone.position, clone.velocity = start, float(position), 0.0
+        image[_GOAL : _GOAL + 2] = int(position).to_bytes(2, "little")
+        bank.on_write(0, image, _GOAL, 2)
+        bank.hold(0, clone.position)
+        clone._duty = bank.control_one
+        clone._settled = bank.settled
+        clone._steps = clone._compiled_steps() if self._steps is not None else None
+        return clone
+
     @property
     def compiled(self) -> bool:
         """The shaft steps through the compiled loop."""
@@ -253,7 +271,20 @@ def free_shaft(
     """The free shaft of ``model``'s law (``None``: the AX-12A)."""
     if model is not None and model.law == "x_pid":
         return XFreeShaft(position, model, params, dt=dt, start=start)
-    return FreeShaft(position, params, dt=dt, start=start)
+    compiled = compiled_available()
+    key = (id(params), dt, compiled)
+    kept = _UNSTEPPED.get(key)
+    if kept is None or kept[0] is not params:  # (the id of a parameter set no longer kept)
+        if len(_UNSTEPPED) >= 16:
+            _UNSTEPPED.clear()
+        kept = _UNSTEPPED[key] = (params, FreeShaft(int(MAX_TICK) // 2, params, dt=dt))
+    return kept[1].moved(position, start)
+
+
+_UNSTEPPED: dict[tuple[int, float, bool], tuple[ServoModelConfig | None, FreeShaft]] = {}
+"""Per parameter set, step and stepping: an AX-12A shaft never stepped, which
+:func:`free_shaft` copies (:meth:`FreeShaft.moved`) — a contact detector starts one per read
+joint at every swing-down."""
 
 
 def _sign(x: float) -> float:

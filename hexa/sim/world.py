@@ -110,6 +110,10 @@ class World:
         self._leg_index = {leg: i for i, leg in enumerate(self.rm.legs)}
         self._foot_radius = [float(self.model.geom_size[f][0]) for f in self.rm.foot_geoms]
         self._robot_flags = [bool(v) for v in self.rm.robot_geoms]
+        self._geom_xpos = self.data.geom_xpos
+        self._grounded_geoms: frozenset[int] = frozenset()
+        self._grounded_at = -1
+        """:meth:`_grounded`'s geoms and the physics step they are of (-1: none yet)."""
         """:attr:`foot_truth`'s constants: leg index, foot sphere radius, robot geom or not."""
         self.stance_ticks = self._stance_ticks()
         """Stance set points in servo order."""
@@ -140,6 +144,7 @@ class World:
         mujoco.mj_forward(self.model, d)
         self.law.setpoint[:] = ticks
         self.steps = 0
+        self._grounded_at = -1
         self.imu.clear()
 
     def hold(self, goals: Sequence[float] | F64, *, torque: bool = True) -> None:
@@ -172,6 +177,7 @@ class World:
     def reset_clock(self) -> None:
         """Call the present instant t = 0 (after settling), keeping the state."""
         self.steps = 0
+        self._grounded_at = -1
         self.data.time = 0.0
         self.imu.clear()
 
@@ -280,21 +286,25 @@ class World:
         leg (its shin, a servo case) touches the ground."""
         i = self._leg_index[leg]
         foot = self.rm.foot_geoms[i]
-        x, y, z = self.data.geom_xpos[foot].tolist()
+        x, y, z = self._geom_xpos[foot].tolist()
         gap = z - self._foot_radius[i] - self.terrain.height_at(x, y)
-        parts = self._leg_geoms[i]
+        grounded = self._grounded()
+        return foot in grounded, gap, not self._leg_geoms[i].isdisjoint(grounded)
+
+    def _grounded(self) -> frozenset[int]:
+        """The robot geoms in contact with a ground geom (MuJoCo's contacts), found once per
+        physics step: every leg's :meth:`foot_truth` of a tick asks."""
+        if self._grounded_at == self.steps:
+            return self._grounded_geoms
         robot = self._robot_flags
-        touching = other = False
+        grounded = set()
         for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
             r1 = robot[g1]
-            if r1 == robot[g2]:
-                continue
-            g = g1 if r1 else g2
-            if g == foot:
-                touching = True
-            elif g in parts:
-                other = True
-        return touching, gap, other
+            if r1 != robot[g2]:
+                grounded.add(g1 if r1 else g2)
+        self._grounded_geoms = frozen = frozenset(grounded)
+        self._grounded_at = self.steps
+        return frozen
 
     def foot_distance(self, leg: str, within: float = FOOT_DISTANCE_MAX) -> float:
         """Smallest distance from ``leg``'s foot sphere to any ground surface [m] — a block's

@@ -194,6 +194,7 @@ class PredictiveDetector(PositionErrorDetector):
         self._fixed_bus = "baudrate" in params or "return_delay_us" in params
         self._models: dict[str, _SwingModel] = {}
         self._groups: dict[float, set[str]] = {}
+        self._servo_models: Mapping[int, ServoModel] | None = None
 
     def track(self, swing: SwingDown, behind: bool) -> float:
         """Share of the remaining model error absorbed per step of ``swing``: ``track`` (0.1)
@@ -220,7 +221,10 @@ class PredictiveDetector(PositionErrorDetector):
         for t in [t for t in self._groups if t < swing.start_time]:
             del self._groups[t]
         reads = [swing.servo_ids[i] for i in self.indices(swing.joints)]
-        models = self.robot.servo_models() if self.robot is not None else {}
+        models = self._servo_models
+        if models is None:  # (the robot's, looked up once: it does not change)
+            models = self._servo_models = (
+                self.robot.servo_models() if self.robot is not None else {})
         self._models[swing.leg] = _SwingModel(swing, reads, self.servo_params, self.dt, models)
 
     def instants(self, step: SwingDownStep) -> tuple[float, dict[int, float]]:

@@ -15,6 +15,7 @@ a mirror-symmetric robot and gait walk it to the mirror image of the seed's walk
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -67,6 +68,8 @@ class MockupTerrain(Terrain):
         """Height of each block's top centre [m], indexed [along x, across y]."""
         self.normals: NDArray[np.float64] = np.tile([0.0, 0.0, 1.0], (self.nx, self.ny, 1))
         """Unit normal of each block's top."""
+        self._tops: tuple[Any, Any, list[list[tuple[float, ...]]]] | None = None
+        """:meth:`_top_planes` of the arrays above (rebuilt when they are replaced)."""
 
     def _centre(self, i: int, j: int) -> tuple[float, float]:
         x = self.start + (i + 0.5) * self.block
@@ -83,6 +86,7 @@ class MockupTerrain(Terrain):
             slopes = slopes[:, ::-1]
             azimuths = (-azimuths[:, ::-1]) % math.tau
         half = self.block / 2
+        self._tops = None
         for i in range(self.nx):
             for j in range(self.ny):
                 h, s, a = float(self.heights[i, j]), float(slopes[i, j]), float(azimuths[i, j])
@@ -108,14 +112,26 @@ class MockupTerrain(Terrain):
         return None
 
     def height_at(self, x: float, y: float) -> float:
-        cell = self._cell(x, y)
-        if cell is None:
+        i = math.floor((x - self.start) / self.block)  # _cell, inline
+        j = math.floor((y + self.ny * self.block / 2) / self.block)
+        if not (0 <= i < self.nx and 0 <= j < self.ny):
             return 0.0
-        i, j = cell
-        bx, by = self._centre(i, j)
-        n = self.normals[i, j]
-        top = float(self.heights[i, j] - (n[0] * (x - bx) + n[1] * (y - by)) / n[2])
+        tops = self._tops
+        if tops is None or tops[0] is not self.heights or tops[1] is not self.normals:
+            tops = self._tops = self._top_planes()
+        h, n0, n1, n2, bx, by = tops[2][i][j]
+        top = h - (n0 * (x - bx) + n1 * (y - by)) / n2
         return max(0.0, top)
+
+    def _top_planes(self) -> tuple[Any, Any, list[list[tuple[float, ...]]]]:
+        """Per block: its top's centre height, normal and centre as Python floats (the
+        same values as the arrays': the same arithmetic, without numpy scalars), with the
+        arrays they were taken from."""
+        heights, normals = self.heights.tolist(), self.normals.tolist()
+        return self.heights, self.normals, [
+            [(heights[i][j], *normals[i][j], *self._centre(i, j)) for j in range(self.ny)]
+            for i in range(self.nx)
+        ]
 
     def spawn(self, robot: RobotDescription) -> Spawn:
         if self.spawn_at is None:
