@@ -11,7 +11,7 @@ from collections.abc import Iterable
 from typing import Any, Protocol
 
 from hexa.emulator.framing import Frame, InstructionParser
-from hexa.emulator.line import Reply, ServoLine
+from hexa.emulator.line import Reply, ServoLine, new_reply
 from hexa.emulator.registers import RegisterFile
 from hexa.emulator.servo import EmulatedServo, Identity, StaleAlarms
 from hexa.emulator.shaft import KinematicShaft, ShaftModel
@@ -144,7 +144,7 @@ class ServoChain(ServoLine[EmulatedServo]):
                     status = servo.read_status(data[5], data[6])
                     if status is None:
                         return []
-                    return [Reply(servo.return_delay_s, status, servo.id)]
+                    return [new_reply(servo.return_delay_s, status, servo.id)]
             if data[2] == BROADCAST_ID and data[4] == _SYNC_WRITE:
                 index = self._index
                 if index is None or index.epoch != Identity.epoch:

@@ -29,6 +29,20 @@ class Reply:
     """Who sent it (the id it answered as)."""
 
 
+_set_delay, _set_data, _set_servo = (Reply.__dict__[name].__set__
+                                     for name in ("delay_s", "data", "servo_id"))
+
+
+def new_reply(delay_s: float, data: bytes, servo_id: int) -> Reply:
+    """``Reply(delay_s, data, servo_id)``, its slots filled directly (the frozen dataclass's
+    ``__init__`` sets each through ``object.__setattr__``): a READ's answer on the twin."""
+    reply: Reply = object.__new__(Reply)
+    _set_delay(reply, delay_s)
+    _set_data(reply, data)
+    _set_servo(reply, servo_id)
+    return reply
+
+
 class Line(Protocol):
     """What serves a line of emulated servos to a master (the pty emulator, the loopback
     transport)."""

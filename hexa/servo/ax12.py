@@ -23,7 +23,6 @@ punch) / (limit − punch)``: proportional to the load, the effect contact detec
 
 from __future__ import annotations
 
-import copy
 import math
 from collections.abc import Sequence
 
@@ -167,10 +166,12 @@ class AX12Bank:
     def copy(self) -> AX12Bank:
         """A bank of its own in the same state: every array, list and set copied (the
         parameters shared: nothing changes them)."""
-        clone = copy.copy(self)
-        for name, value in vars(self).items():
-            if isinstance(value, np.ndarray | list | set):
-                setattr(clone, name, value.copy())
+        clone = object.__new__(type(self))
+        state = clone.__dict__
+        for name, value in self.__dict__.items():
+            kind = type(value)
+            state[name] = value.copy() if kind is np.ndarray or kind is list or kind is set \
+                else value
         return clone
 
     # -- settings ---------------------------------------------------------------------------

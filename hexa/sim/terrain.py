@@ -15,6 +15,7 @@ Collision filtering: terrain geoms use :data:`TERRAIN_CONTYPE` / :data:`TERRAIN_
 from __future__ import annotations
 
 import abc
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -108,16 +109,14 @@ TerrainFactory = Callable[..., Terrain]
 def load_terrain(
     name: str, params: dict[str, Any] | None = None, plugins: PluginManager | None = None
 ) -> Terrain:
-    """Build terrain ``name`` with ``params`` through the plugin manager (a fresh one loading
-    every installed plugin when ``plugins`` is None).
+    """Build terrain ``name`` with ``params`` through the plugin manager (when ``plugins`` is
+    None, one loading every installed plugin, made once per process: every twin run asks).
 
     Raises :class:`ConfigError` (field ``sim.terrain.*``) for an unknown name or parameters the
     factory rejects, :class:`PluginError` when the factory returns something else.
     """
     if plugins is None:
-        from hexa.plugins import PluginManager
-
-        plugins = PluginManager()
+        plugins = _installed()
     names = plugins.names("terrain")
     if name not in names:
         known = ", ".join(names) or "none installed"
@@ -129,3 +128,12 @@ def load_terrain(
     if not isinstance(terrain, Terrain):
         raise PluginError(f"terrain {name!r} returned {type(terrain).__name__}, not a Terrain")
     return terrain
+
+
+@functools.cache
+def _installed() -> PluginManager:
+    """A plugin manager of every installed plugin (entry points do not change while a
+    process runs)."""
+    from hexa.plugins import PluginManager
+
+    return PluginManager()

@@ -77,6 +77,11 @@ class World:
         self._pos = self.rm.tick_zero.copy()
         self._zero = self.rm.tick_zero
         self._ctrl = self.data.ctrl
+        self._servo_constants = list(zip(self._zero.tolist(), self.rm.tick_sign.tolist(),
+                                         self.rm.tick_rad.tolist(), self._scale.tolist(),
+                                         strict=True))
+        """Per servo, :meth:`servo_state`'s constants as Python floats (tick zero, sign,
+        radians per tick, ticks/s per rad/s)."""
         self._trunk_xpos = self.data.xpos[self.rm.trunk_body]
         """The trunk's row of ``xpos`` (a view: MuJoCo updates it in place)."""
         self._sensordata = self.data.sensordata
@@ -234,10 +239,9 @@ class World:
         """Servo ``i``'s shaft position [ticks] and speed [ticks/s]: element ``i`` of
         :meth:`positions` and :meth:`speeds`, computed alone (the same arithmetic)."""
         # (item(): the element as a Python float, without a numpy scalar; _q: the live view
-        # of the servos' qpos, _zero: rm.tick_zero)
-        position = (self._zero.item(i)
-                    + self.rm.tick_sign.item(i) * self._q.item(i) / self.rm.tick_rad.item(i))
-        return position, self._qd.item(i) * self._scale.item(i)
+        # of the servos' qpos; the constants: rm.tick_zero, tick_sign, tick_rad and _scale)
+        zero, sign, rad, scale = self._servo_constants[i]
+        return zero + sign * self._q.item(i) / rad, self._qd.item(i) * scale
 
     def speeds(self) -> F64:
         """Servo shaft speeds [ticks/s], + toward larger ticks."""
