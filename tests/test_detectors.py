@@ -9,6 +9,7 @@ at 500). Reads happen 1 ms after each write, as on the bus.
 from __future__ import annotations
 
 import pytest
+from femur_rig import FemurRig
 from hexa_plugins.detectors import PositionErrorDetector, PredictiveDetector
 
 from hexa.config.robot import RobotDescription
@@ -22,28 +23,6 @@ ROBOT = RobotDescription()
 LEG = ROBOT.legs[0]
 IDS = (LEG.coxa.id, LEG.femur.id, LEG.tibia.id)
 READ_DELAY_S = 0.001
-CONTACT_TICK = 500
-
-
-class _Leg:
-    """One emulated femur servo with an optional obstacle (a stiff spring past CONTACT_TICK)."""
-
-    def __init__(self, obstacle: bool) -> None:
-        self.servo = EmulatedServo(IDS[1], position=700)
-        self.servo.set("TORQUE_ENABLE", 1)
-        self.shaft = DynamicShaft([self.servo], ServoModelConfig(), dt=0.0005)
-        self.obstacle = obstacle
-
-    def advance(self, t: float) -> None:
-        while self.shaft.time < t - 1e-9:
-            self.shaft.refresh(min(t, self.shaft.time + 0.0005))
-            depth = CONTACT_TICK - self.shaft.position[0]
-            self.shaft.external_torque[0] = 0.5 * depth if self.obstacle and depth > 0 else 0.0
-
-    def write(self, goal: int, t: float) -> None:
-        self.advance(t)
-        self.servo.set("GOAL_POSITION", goal)
-        self.shaft.on_write(self.servo, 30, 2, t)
 
 
 def _swing_down(
@@ -55,7 +34,7 @@ def _swing_down(
     the reply's real times (as the control loop's tick does), else the detector assumes the
     schedule of a step alone on the bus. The errors are the detector's (``signed``:
     |read − expected| instead, how well it predicted)."""
-    leg = _Leg(obstacle)
+    leg = FemurRig(IDS[1], obstacle)
     swing = SwingDown(LEG.name, IDS, (512.0, 700.0, 512.0), (512.0, 300.0, 512.0),
                       round(1.0 / t_con), t_con, 0.0)
     detector.begin(swing)
@@ -64,8 +43,7 @@ def _swing_down(
         t = k * t_con
         set_points = swing.set_point(k)
         leg.write(set_points[1], t)
-        leg.advance(t + read_delay_s)
-        read = round(float(leg.shaft.position[0]))
+        read = leg.read(t + read_delay_s)
         if timed:  # the reply arrives a return delay and its 8 bytes after the sample
             arrival = t + read_delay_s + 500e-6 + 80e-6
             step = SwingDownStep(swing, k, set_points, {IDS[1]: read}, t, t, {IDS[1]: arrival})

@@ -14,12 +14,10 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass
 
+from femur_rig import FemurRig
 from hexa_plugins.detectors import PredictiveDetector
 
 from hexa.config.robot import RobotDescription
-from hexa.config.sim import ServoModelConfig
-from hexa.emulator.dynamics import DynamicShaft
-from hexa.emulator.servo import EmulatedServo
 from hexa.gaits import SwingDown, SwingDownStep
 
 ROBOT = RobotDescription()
@@ -28,7 +26,6 @@ IDS = (LEG.coxa.id, LEG.femur.id, LEG.tibia.id)
 OTHER, LIVENESS = ROBOT.legs[1].femur.id, ROBOT.legs[2].tibia.id
 BYTE_S = 10 / 1_000_000
 WRITE_S, REQUEST_S, REPLY_S, RETURN_DELAY_S = 35 * BYTE_S, 8 * BYTE_S, 8 * BYTE_S, 500e-6
-CONTACT_TICK = 500
 T_CON = 0.004
 T_DES = 0.5
 EPS = 3.0
@@ -56,37 +53,11 @@ class _Bus:
         return self.rng.uniform(0.0, 0.003) if self.late and self.rng.random() < 0.3 else 0.0
 
 
-class _Femur:
-    """The emulated femur, an obstacle (a stiff spring past CONTACT_TICK) optional."""
-
-    def __init__(self, obstacle: bool) -> None:
-        self.servo = EmulatedServo(IDS[1], position=700)
-        self.servo.set("TORQUE_ENABLE", 1)
-        self.shaft = DynamicShaft([self.servo], ServoModelConfig(), dt=0.0005)
-        self.obstacle = obstacle
-
-    def advance(self, t: float) -> None:
-        """Integrate in the shaft's whole steps up to ``t``, the spring's force each step."""
-        while self.shaft.time + 0.0005 <= t + 1e-9:
-            self.shaft.refresh(self.shaft.time + 0.0005)
-            depth = CONTACT_TICK - self.shaft.position[0]
-            self.shaft.external_torque[0] = 0.5 * depth if self.obstacle and depth > 0 else 0.0
-
-    def write(self, goal: int, t: float) -> None:
-        self.advance(t)
-        self.servo.set("GOAL_POSITION", goal)
-        self.shaft.on_write(self.servo, 30, 2, t)
-
-    def read(self, t: float) -> int:
-        self.advance(t)
-        return round(float(self.shaft.position[0]))
-
-
 def _swing_down(
     detector: PredictiveDetector, *, late: bool, obstacle: bool = False, seed: int = 0
 ) -> tuple[float | None, list[float]]:
     """The swing-down over the bus; (strike time or None, the detector's error each step)."""
-    bus, femur = _Bus(late, random.Random(seed)), _Femur(obstacle)
+    bus, femur = _Bus(late, random.Random(seed)), FemurRig(IDS[1], obstacle, whole_steps=True)
     swing = SwingDown(LEG.name, IDS, (512.0, 700.0, 512.0), (512.0, 300.0, 512.0),
                       round(T_DES / T_CON), T_CON, 0.0)
     detector.begin(swing)
