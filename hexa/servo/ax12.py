@@ -152,6 +152,8 @@ class AX12Bank:
         self._values, self._bits = np.zeros((3, n)), np.zeros((3, n))
         self._negative = np.zeros((3, n), dtype=bool)
         self._temperature, self._magnitude = z.copy(), z.copy()
+        self._current, self._rise = z.copy(), z.copy()
+        """:meth:`heat`'s scratch arrays."""
         self._travelling = np.zeros(n, dtype=bool)
         self._turning = np.zeros(n, dtype=bool)
         self._limits = [(0.0, FULL_SCALE)] * n
@@ -372,10 +374,20 @@ class AX12Bank:
         """Advance the winding temperature by ``dt`` from the current drawn now."""
         p = self.params
         resistance = 12.0 / p.stall_current
-        current = p.stall_current * p.supply_voltage / 12.0 * self.load_fraction(speed)
-        power = current * current * resistance
-        rise = self.temperature - p.ambient_temperature
-        self.temperature += dt * (power - rise / p.thermal_resistance) / p.thermal_capacity
+        # in the bank's own buffers, operation for operation (a product in either order is
+        # the same float): current = stall · V / 12 · load, power = current² · R,
+        # temperature += dt · (power − (temperature − ambient) / R_th) / C_th
+        current, rise = self._current, self._rise
+        self._load_into(speed, current)
+        current *= p.stall_current * p.supply_voltage / 12.0
+        np.multiply(current, current, out=current)
+        current *= resistance
+        np.subtract(self.temperature, p.ambient_temperature, out=rise)
+        rise /= p.thermal_resistance
+        np.subtract(current, rise, out=current)
+        current *= dt
+        current /= p.thermal_capacity
+        self.temperature += current
         self.thermal_epoch += 1
 
 

@@ -75,6 +75,8 @@ class World:
         self._qd = self.data.qvel[self.rm.dof]
         self._scale = self.rm.tick_sign * self.rm.ticks_per_rad
         self._pos = self.rm.tick_zero.copy()
+        self._speeds = np.zeros(len(self.rm.servo_ids))
+        """Servo speeds [ticks/s] for the bank's heating, in place."""
         self._zero = self.rm.tick_zero
         self._ctrl = self.data.ctrl
         self._servo_constants = list(zip(self._zero.tolist(), self.rm.tick_sign.tolist(),
@@ -227,7 +229,8 @@ class World:
             )
             self.steps = steps
             if steps % HEAT_EVERY == 0:
-                bank.heat(self.speeds(), HEAT_EVERY * self.dt)
+                bank.heat(np.multiply(self._qd, self._scale, out=self._speeds),
+                          HEAT_EVERY * self.dt)  # (speeds(), into a buffer)
 
     # -- measurements -----------------------------------------------------------------------
 
