@@ -234,3 +234,31 @@ def test_one_servo_refresh_writes_the_rows_a_full_publish_writes() -> None:
         assert world.steps > 0
     moving = [s.get("MOVING") for s in twin.servos]
     assert any(moving)  # the comparison covered servos in motion, with nonzero speed words
+
+
+def test_reads_of_present_position_alone_answer_as_whole_refreshes_do() -> None:
+    # the chain's READ of Present Position alone brings only that word up to date
+    # (TwinShaft.refresh_position); a twin whose shaft refreshes every present register
+    # before each READ answers every request with the same bytes
+    cfg = HexaConfig()
+    twins = [Twin(cfg.robot, cfg.backend.sim) for _ in range(2)]
+    whole = twins[1]
+    whole.shaft.refresh_position = whole.shaft.refresh_servo  # type: ignore[method-assign]
+    whole.chain._membership_changed()  # its index looks the refreshers up again
+    reads = [(36, 2), (36, 2), (38, 2), (36, 6), (36, 2), (40, 2), (46, 1), (36, 2)]
+    answers: list[list[bytes]] = [[], []]
+    for twin, out in zip(twins, answers, strict=True):
+        for k, servo in enumerate(twin.servos):
+            servo.set("GOAL_POSITION", servo.get("GOAL_POSITION") + (40 if k % 2 else -40))
+            twin.shaft.on_write(servo, 30, 2, 0.0)
+        t = 0.0
+        for step in range(40):
+            t += 0.004
+            for servo in twin.servos[step % 3 :: 4]:
+                address, count = reads[(step + servo.id) % len(reads)]
+                body = bytes((servo.id, 4, 2, address, count))
+                request = b"\xff\xff" + body + bytes((~sum(body) & 0xFF,))
+                out += [r.data for r in twin.chain.receive(request, t)]
+    assert answers[0] == answers[1]
+    assert len(answers[0]) > 100
+    assert len({a for a in answers[0] if a[3] == 4}) > 20  # two-byte answers that moved

@@ -22,6 +22,7 @@ from hexa.protocol.packet import BROADCAST_ID
 GOAL_ADDRESS = AX12A.GOAL_POSITION.address
 """Goal Position; a SYNC WRITE of it (2 bytes) or of it and Moving Speed (4) is the usual."""
 _SYNC_WRITE = int(Instruction.SYNC_WRITE)
+_PRESENT_POSITION = AX12A.PRESENT_POSITION.address
 _READ = int(Instruction.READ)
 
 
@@ -44,7 +45,7 @@ class _Index:
 
     __slots__ = ("advancers", "alarms_judged", "by_id", "epoch", "file", "file_shaft",
                  "listening", "refreshers", "row_of_id", "servo_refreshers", "shafts",
-                 "solo", "solo_refresh", "take_goals")
+                 "solo", "solo_position", "solo_refresh", "take_goals")
 
     def __init__(self, chain: ServoChain) -> None:
         self.epoch = Identity.epoch
@@ -73,8 +74,12 @@ class _Index:
         """When the chain has one shaft and it has ``refresh_servo``: that, and by id each
         listener alone with its id and moved by that shaft — before a frame only such a servo
         answers, :meth:`ServoChain._refresh_for` would call just ``solo_refresh``."""
+        self.solo_position: Any = None
+        """That shaft's ``refresh_position(servo, now)``, if it has one: before a READ of
+        Present Position alone, instead of ``solo_refresh``."""
         if len(self.shafts) == 1 and self.servo_refreshers:
             self.solo_refresh = self.servo_refreshers[0]
+            self.solo_position = getattr(self.shafts[0], "refresh_position", None)
             self.solo = {i: s[0] for i, s in self.by_id.items()
                          if len(s) == 1 and s[0].shaft is self.shafts[0]}
         self.file: RegisterFile | None = None
@@ -140,7 +145,12 @@ class ServoChain(ServoLine[EmulatedServo]):
                     index = self._current_index()
                 servo = index.solo.get(data[2])
                 if servo is not None:  # a READ one servo answers, as handle() would answer it
-                    index.solo_refresh(servo, now)
+                    if data[5] == _PRESENT_POSITION and data[6] == 2 and (
+                        index.solo_position is not None
+                    ):  # Present Position alone: the model need bring only that up to date
+                        index.solo_position(servo, now)
+                    else:
+                        index.solo_refresh(servo, now)
                     status = servo.read_status(data[5], data[6])
                     if status is None:
                         return []

@@ -45,6 +45,7 @@ if TYPE_CHECKING:
 
 _WORDS = struct.Struct("<HHH")
 """Present Position, Speed and Load: three little-endian words from address 36."""
+_WORD = struct.Struct("<H")
 
 
 class TwinShaft(BankSyncWrites):
@@ -104,6 +105,24 @@ class TwinShaft(BankSyncWrites):
         memory = servo.memory
         _WORDS.pack_into(memory, STATUS_START, *bank.status_words(i, position, speed))
         memory[MOVING_ADDRESS] = bank.moving_one(i, speed)
+
+    def refresh_position(self, servo: EmulatedServo, now: float) -> None:
+        """:meth:`refresh_servo` for a READ of Present Position alone: only that word is
+        written (as :meth:`refresh_servo` writes it); Present Speed, Load and Moving wait,
+        like every other register, until a frame asks for them."""
+        world = self.world
+        if world.steps < math.ceil(now / world.dt - 1e-9):  # advance_to's test: it would step
+            world.advance_to(now)
+        steps = world.steps
+        if steps != self._judged:
+            self._judge(steps)
+        i = self._index.get(id(servo))
+        if i is None or steps == self._published or self._fresh_at[i] == steps:
+            return
+        position = world.servo_state(i)[0]
+        position = 0.0 if position < 0.0 else position  # (AX12Bank.status_words' first word)
+        word = round(position)
+        _WORD.pack_into(servo.memory, STATUS_START, 1023 if word > 1023 else word)
 
     def advance(self, now: float) -> None:
         """Step to ``now`` for a SYNC WRITE: only the error state's inputs (temperature,
