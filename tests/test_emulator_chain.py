@@ -233,7 +233,10 @@ def test_the_twin_answers_a_read_as_its_general_path(
     """Two twins, one with pass-through faults (so every frame takes the general path):
     reads of every kind (Present Position, whole rows, past the table, count 0, nobody's
     id, broadcast) at instants a physics step apart or not, between goal writes that set
-    the legs moving and servos overheating: the same replies, memories and physics."""
+    the legs moving and servos overheating: the same replies, memories and physics. (A
+    READ of Present Position alone brings only that word up to date on the fast path: the
+    other present registers — speed, load, Moving — may lag until a frame asks for them,
+    so they are compared by asking: every servo's whole table read at the end.)"""
     from hexa.sim.twin import Twin
 
     fast, slow = _twins()
@@ -255,8 +258,18 @@ def test_the_twin_answers_a_read_as_its_general_path(
         packet = _read(servo_id, address, count)
         assert fast.chain.receive(packet, now) == slow.chain.receive(packet, now)
         for a, b in zip(fast.servos, slow.servos, strict=True):
-            assert bytes(a.memory) == bytes(b.memory), a.id
+            assert _shown(a.memory) == _shown(b.memory), a.id
+    for a, b in zip(fast.servos, slow.servos, strict=True):
+        whole = _read(a.id, 0, 50)
+        assert fast.chain.receive(whole, now) == slow.chain.receive(whole, now)
+        assert bytes(a.memory) == bytes(b.memory), a.id
     assert fast.world.data.qpos.tobytes() == slow.world.data.qpos.tobytes()
+
+
+def _shown(memory: bytearray) -> bytes:
+    """A servo's memory less Present Speed, Load (38–41) and Moving (46): after a READ of
+    Present Position alone, brought up to date only when asked for."""
+    return bytes(memory[:38] + memory[42:46] + memory[47:])
 
 
 def test_the_fast_read_is_taken_on_the_twin_and_not_with_faults() -> None:
