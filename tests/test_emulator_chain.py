@@ -266,10 +266,11 @@ def test_the_twin_answers_a_read_as_its_general_path(
     assert fast.world.data.qpos.tobytes() == slow.world.data.qpos.tobytes()
 
 
-def _shown(memory: bytearray) -> bytes:
+def _shown(memory: bytearray | memoryview) -> bytes:
     """A servo's memory less Present Speed, Load (38–41) and Moving (46): after a READ of
     Present Position alone, brought up to date only when asked for."""
-    return bytes(memory[:38] + memory[42:46] + memory[47:])
+    whole = bytes(memory)
+    return whole[:38] + whole[42:46] + whole[47:]
 
 
 def test_the_fast_read_is_taken_on_the_twin_and_not_with_faults() -> None:
