@@ -52,6 +52,12 @@ class FootTruth:
     """Another part of the leg (its shin, a servo case) touches the ground."""
 
 
+_new = object.__new__
+_set_touching, _set_clearance, _set_leg_touching = (
+    FootTruth.__dict__[name].__set__ for name in ("touching", "clearance_m", "leg_touching"))
+"""FootTruth's slot setters: the contact judge asks for every foot swinging down, each tick."""
+
+
 @dataclass(slots=True)
 class Backend:
     """A transport and, on the twin, the simulated world behind it."""
@@ -70,9 +76,10 @@ class Backend:
 
     def advance(self, t: float) -> None:
         """Step the world to loop time ``t`` (the VirtualTimeLoop's advance callback)."""
-        if self.twin is not None:
+        twin = self.twin
+        if twin is not None:
             world_t = t - self.t0
-            self.twin.advance(world_t)
+            twin.world.advance_to(world_t)  # (Twin.advance)
             if self.faults is not None:
                 self.faults.update(world_t)
 
@@ -99,11 +106,17 @@ class Backend:
         """Whether ``leg``'s foot touches the ground at loop time ``at`` and how far above it
         it is (the world stepped up to ``at`` first); ``None`` without a twin: the control
         path never sees it, and hardware has no such truth."""
-        if self.twin is None:
+        twin = self.twin
+        if twin is None:
             return None
-        self.twin.advance(at - self.t0)
-        touching, gap, leg_touching = self.twin.world.foot_truth(leg)
-        return FootTruth(touching, gap, leg_touching)
+        world = twin.world
+        world.advance_to(at - self.t0)  # (Twin.advance)
+        truth: FootTruth = _new(FootTruth)  # FootTruth(*world.foot_truth(leg)), slot by slot
+        touching, gap, leg_touching = world.foot_truth(leg)
+        _set_touching(truth, touching)
+        _set_clearance(truth, gap)
+        _set_leg_touching(truth, leg_touching)
+        return truth
 
     def foot_distance(self, leg: str, at: float) -> float | None:
         """Smallest distance from ``leg``'s foot to any ground surface at loop time ``at``

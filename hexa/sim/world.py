@@ -304,14 +304,12 @@ class World:
         if self._grounded_at == self.steps:
             return self._grounded_geoms
         robot = self._robot_flags
-        grounded = set()
-        for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
-            r1 = robot[g1]
-            if r1 != robot[g2]:
-                grounded.add(g1 if r1 else g2)
-        self._grounded_geoms = frozen = frozenset(grounded)
+        grounded = frozenset([g1 if robot[g1] else g2  # (geom1, geom2) of each contact
+                              for g1, g2 in self.data.contact.geom.tolist()
+                              if robot[g1] != robot[g2]])
+        self._grounded_geoms = grounded
         self._grounded_at = self.steps
-        return frozen
+        return grounded
 
     def foot_distance(self, leg: str, within: float = FOOT_DISTANCE_MAX) -> float:
         """Smallest distance from ``leg``'s foot sphere to any ground surface [m] — a block's

@@ -103,6 +103,9 @@ class PositionErrorDetector:
                 )
         self.robot = robot
         self.thresholds = thresholds
+        self._kind_of: object = None
+        self._mapping = False
+        """:meth:`threshold`'s note of whether :attr:`thresholds` (that object) is a mapping."""
         self.default_epsilon = _positive(own, "epsilon_ticks", DEFAULT_EPSILON)
         self.joints = parse_joints(params.get("reads", ["femur"]))
         self._indices = tuple(JOINTS.index(j) for j in self.joints)
@@ -115,9 +118,11 @@ class PositionErrorDetector:
         t = self.thresholds
         if t is None:
             return self.default_epsilon
-        if isinstance(t, Mapping):
-            return float(t.get(leg, self.default_epsilon))
-        return float(t.epsilon(leg))
+        if t is not self._kind_of:  # (which kind of thresholds, found once per object)
+            self._kind_of, self._mapping = t, isinstance(t, Mapping)
+        if self._mapping:
+            return float(t.get(leg, self.default_epsilon))  # type: ignore[union-attr]
+        return float(t.epsilon(leg))  # type: ignore[union-attr]
 
     def indices(self, joints: Sequence[str]) -> tuple[int, ...]:
         """Where the read joints sit among a leg's ``joints`` (those it has)."""
