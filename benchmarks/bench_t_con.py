@@ -9,10 +9,15 @@ answers on its own processor: its lateness on a loaded machine is then not count
 master).
 
 ``--return-delay-us N`` walks a copy of the config with ``bus.return_delay_us: N`` (what ``hexa
-run`` writes to the servos at start; ``hexa doctor --fix`` sets 0).
+run`` writes to the servos at start; ``hexa doctor --fix`` sets 0). ``--set KEY=VALUE`` (dotted,
+repeatable) walks a copy with those fields set, e.g. the real-time setup (``--set
+realtime.priority=50 --set realtime.gc=slack``); with ``--alternate`` each round walks the
+config as it is and then that copy, one after the other (before and after in the same minutes;
+each line says which: ``variant``).
 
 Usage: ``.venv/bin/python benchmarks/bench_t_con.py [--config config/sim-rough.yaml]
-[--duration 30] [--rounds 3] [--fifo-emulator] [--return-delay-us 0]``.
+[--duration 30] [--rounds 3] [--fifo-emulator] [--return-delay-us 0] [--set KEY=VALUE ...]
+[--alternate]``.
 """
 
 from __future__ import annotations
@@ -52,18 +57,34 @@ def one_round(config: str, duration: float, fifo: bool) -> dict[str, object]:
             "loadavg_1m_before": round(load0, 2), "loadavg_1m_after": round(load1, 2)}
 
 
-def with_return_delay(config: str, return_delay_us: int, directory: str) -> str:
-    """A copy of ``config`` in ``directory`` with its files made absolute and
-    ``bus.return_delay_us`` replaced."""
+def with_fields(config: str, fields: dict[str, object], directory: str, name: str) -> str:
+    """A copy of ``config`` in ``directory`` (as ``name``) with its files made absolute and the
+    dotted ``fields`` set."""
     source = Path(config).resolve()
     data = yaml.safe_load(source.read_text())
     data["robot"] = str(source.parent / data["robot"])
     if (data.get("calibration") or {}).get("file"):
         data["calibration"]["file"] = str(source.parent / data["calibration"]["file"])
-    data.setdefault("bus", {})["return_delay_us"] = return_delay_us
-    path = Path(directory) / source.name
+    for key, value in fields.items():
+        *sections, last = key.split(".")
+        section = data
+        for part in sections:
+            section = section.setdefault(part, {})
+        section[last] = value
+    path = Path(directory) / name
     path.write_text(yaml.safe_dump(data))
     return str(path)
+
+
+def parse_fields(pairs: list[str]) -> dict[str, object]:
+    """``KEY=VALUE`` pairs (the value as YAML) by key; exits naming a pair without ``=``."""
+    fields: dict[str, object] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"bench_t_con: --set {pair!r}: expected KEY=VALUE")
+        fields[key] = yaml.safe_load(value)
+    return fields
 
 
 def main() -> None:
@@ -73,15 +94,25 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--fifo-emulator", action="store_true")
     parser.add_argument("--return-delay-us", type=int, default=None)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--alternate", action="store_true",
+                        help="each round: the config as it is, then with --set")
     args = parser.parse_args()
+    fields = parse_fields(args.set)
+    base: dict[str, object] = ({} if args.return_delay_us is None
+                               else {"bus.return_delay_us": args.return_delay_us})
     with tempfile.TemporaryDirectory(prefix="hexa-tcon-config-") as tmp:
-        config = (args.config if args.return_delay_us is None
-                  else with_return_delay(args.config, args.return_delay_us, tmp))
+        name = Path(args.config).name
+        variants = [("set", with_fields(args.config, {**base, **fields}, tmp, "set-" + name))]
+        if args.alternate:
+            variants.insert(0, ("as-is", with_fields(args.config, base, tmp, name)))
         for _ in range(args.rounds):
-            figures = one_round(config, args.duration, args.fifo_emulator)
-            print(json.dumps({**figures, "config": args.config,
-                              "return_delay_us": args.return_delay_us,
-                              "duration_s": args.duration, "machine": machine()}), flush=True)
+            for variant, config in variants:
+                figures = one_round(config, args.duration, args.fifo_emulator)
+                print(json.dumps({**figures, "variant": variant, "config": args.config,
+                                  "return_delay_us": args.return_delay_us, "set": fields,
+                                  "duration_s": args.duration, "machine": machine()}),
+                      flush=True)
 
 
 if __name__ == "__main__":

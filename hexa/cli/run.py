@@ -65,6 +65,11 @@ def register(subparsers: Any) -> None:
     )
     add_transport_argument(parser)
     add_bus_wait_argument(parser, default=None)
+    parser.add_argument(
+        "--rt-priority", metavar="N",
+        help="on a port: run under SCHED_FIFO at priority N (1-99; 0 normal) where permitted "
+        "(realtime.priority; docs/performance.md)",
+    )
     add_live_arguments(parser)
     parser.set_defaults(func=run)
 
@@ -82,6 +87,18 @@ def _seed(text: str | None, port: str | None) -> dict[str, Any]:
     if value < 0:
         raise ConfigError(f"{text} must not be negative", field="--seed")
     return {"backend.sim.seed": value}
+
+
+def _rt_priority(text: str | None) -> dict[str, Any]:
+    if text is None:
+        return {}
+    try:
+        value = int(text)
+    except ValueError:
+        raise ConfigError(f"{text!r} is not a whole number", field="--rt-priority") from None
+    if not 0 <= value <= 99:
+        raise ConfigError(f"{text} is not a priority from 0 to 99", field="--rt-priority")
+    return {"realtime.priority": value}
 
 
 def _duration(text: str | None) -> dict[str, Any]:
@@ -138,7 +155,7 @@ class Progress:
 
 def run(args: argparse.Namespace) -> int:
     overrides = {**_duration(args.duration), **_seed(args.seed, args.port),
-                 **transport_overrides(args)}
+                 **_rt_priority(args.rt_priority), **transport_overrides(args)}
     if args.bus_wait is not None:
         overrides["bus.wait"] = args.bus_wait
     live = live_options(args)

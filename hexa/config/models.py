@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, NonNegativeInt, model_validator
 
 from hexa.config.imu import ImuConfig
 from hexa.config.robot import RobotDescription
@@ -79,6 +79,36 @@ class BusConfig(_Section):
         "sleep",
         description="how a reply is awaited: sleep in the event loop; spin on the port for the "
         "reply's expected window (a busy core); hybrid: spin for its last 0.25 ms only",
+    )
+
+
+class RealtimeConfig(_Section):
+    """The host process of a run on a serial port: its scheduling, memory, garbage collection
+    and the control tick's wait (docs/performance.md, "t_con on a serial port"). The defaults
+    change nothing (safe on a shared machine); the twin ignores the section."""
+
+    priority: int = Field(
+        0, ge=0, le=99,
+        description="SCHED_FIFO priority of the run (1-99; 0: normal scheduling); where it is "
+        "not permitted the run says so and goes on normally scheduled",
+    )
+    cpus: list[NonNegativeInt] | None = Field(
+        None, min_length=1,
+        description="processors the run may use (sched_setaffinity); default: all",
+    )
+    lock_memory: bool = Field(
+        False, description="lock the process's memory (mlockall): no page faults in a tick"
+    )
+    gc: Literal["auto", "slack"] = Field(
+        "auto",
+        description="auto: Python's own collections, whenever they fall due; slack: the "
+        "start-up's objects frozen (gc.freeze) and young collections run only in a tick's "
+        "spare time before its deadline",
+    )
+    tick_spin_us: int = Field(
+        0, ge=0, le=1000,
+        description="the tick sleeps until this long before its deadline, then spins (no "
+        "late wake-up; that much of a core busy each tick) [µs]",
     )
 
 
@@ -317,6 +347,7 @@ class HexaConfig(_Section):
     safety: SafetyConfig = Field(default_factory=SafetyConfig)
     imu: ImuConfig = Field(default_factory=ImuConfig)
     ros: RosConfig = Field(default_factory=RosConfig)
+    realtime: RealtimeConfig = Field(default_factory=RealtimeConfig)
     seed: int = Field(0, ge=0, description="seeds fault injection and any randomness of a run")
 
     @model_validator(mode="after")

@@ -50,6 +50,7 @@ from hexa.errors import BusTimeout, CorruptReply, ProtocolError, SafeStop
 from hexa.events import EventBus, Fault, FaultKind
 from hexa.protocol.control_table import Register
 from hexa.runtime.joints import JointTable
+from hexa.runtime.tick_slack import TickSlack
 
 _log = log.get_logger(__name__)
 TickListener = Callable[["Tick"], None]
@@ -144,6 +145,7 @@ class ControlLoop:
         goal_register: str = "GOAL_POSITION",
         group_read: Literal["fast", "sync", "single"] = "single",
         present_registers: Sequence[str] = (),
+        slack: TickSlack | None = None,
     ) -> None:
         if period_s <= 0:
             raise ValueError(f"control period must be positive, got {period_s}")
@@ -165,6 +167,9 @@ class ControlLoop:
         self._goal: Register | None = None
         self._position: Register | None = None
         self._ticker = clock.Ticker(period_s)
+        self.slack = slack
+        """How a tick's spare time is used on a wall clock (:mod:`hexa.runtime.tick_slack`:
+        a spun tail of the wait, collections out of the tick); ``None``: a plain sleep."""
         self._jump: Callable[[float], bool] | None = None
         """The virtual-time loop's ``jump_to`` (``None`` on a wall-clock loop)."""
         self._task: asyncio.Task[None] | None = None
@@ -215,6 +220,10 @@ class ControlLoop:
         self._create_future = loop.create_future
         self._time = loop.time
         self._log_overruns = log.enabled("debug")
+        if self._jump is not None:  # virtual time: no wall clock to spin on or to save
+            self.slack = None
+        if self.slack is not None:
+            self.slack.start()
         self._task = loop.create_task(self._run(), name="hexa-control-loop")
 
     async def stop(self) -> None:
@@ -369,7 +378,7 @@ class ControlLoop:
 
     async def _run(self) -> None:
         loop = asyncio.get_running_loop()
-        ticker, jump, joints = self._ticker, self._jump, self.joints
+        ticker, jump, joints, slack = self._ticker, self._jump, self.joints, self.slack
         try:
             while True:
                 # What ``await self._ticker.tick()`` does, without its coroutines: the next
@@ -384,7 +393,9 @@ class ControlLoop:
                 deadline = ticker.next_deadline(t)
                 if deadline is not None:
                     delay = deadline - t
-                    if delay > 0 and (jump is None or not jump(t + ((t + delay) - t))):
+                    if slack is not None:
+                        await slack.wait(loop.time, deadline)
+                    elif delay > 0 and (jump is None or not jump(t + ((t + delay) - t))):
                         await asyncio.sleep(delay)
                 elif self._log_overruns:
                     _log.debug("overrun", tick=self.ticks, overruns=ticker.overruns, t=round(t, 6))
@@ -453,6 +464,9 @@ class ControlLoop:
             for waiter in waiters:
                 if not waiter.done():
                     waiter.set_exception(exc)
+        finally:
+            if slack is not None:
+                slack.stop()  # the collector back on, however the loop ended
 
     async def _read_all(
         self, reads: set[int], read_at: dict[int, float], spare: AbstractSet[int] = frozenset(),

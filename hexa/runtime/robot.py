@@ -43,6 +43,7 @@ from hexa.runtime.event_log import log_events
 from hexa.runtime.joints import JointReading, JointTable
 from hexa.runtime.odometry import Odometry
 from hexa.runtime.recording import Recording
+from hexa.runtime.tick_slack import TickSlack
 
 if TYPE_CHECKING:
     from hexa.config.models import HexaConfig
@@ -226,6 +227,14 @@ class Robot:
             raise RuntimeError("robot not started: use `async with robot:`")
         return self._bus
 
+    def _tick_slack(self) -> TickSlack | None:
+        """The control tick's use of its spare time on a wall clock (``realtime`` section),
+        ``None`` on the twin or where the section asks for nothing."""
+        rt = self.config.realtime
+        if self.backend.virtual or (not rt.tick_spin_us and rt.gc == "auto"):
+            return None
+        return TickSlack(rt.tick_spin_us * 1e-6, collect=rt.gc == "slack")
+
     async def start(self) -> None:
         """Open the backend and bus, configure the servos, start the control loop."""
         if self.backend.virtual and not clock.is_virtual():
@@ -258,7 +267,8 @@ class Robot:
                 loop.set_advance(self.backend.advance)  # type: ignore[attr-defined]
             self._loop = ControlLoop(bus, self.joints, self.config.gait.t_con_ms / 1e3,
                                      events=self.events, group_read=self.config.group_read,
-                                     present_registers=self.present_registers())
+                                     present_registers=self.present_registers(),
+                                     slack=self._tick_slack())
             self._ctx = GaitContext(
                 self.config, self.kinematics, self.joints, self._loop, self.odometry,
                 self.events, self.leveler, self.detector, self.progress, self.command,

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 from hexa import clock
 from hexa.errors import HexaError
 from hexa.events import RunStarted, RunStopped
+from hexa.runtime import host_setup
 from hexa.runtime.period import PeriodWatch
 from hexa.runtime.realtime import run_realtime
 from hexa.runtime.robot import Robot, WalkLimits
@@ -44,7 +45,8 @@ def run(
     on the loop the backend needs (virtual time for the twin), and return its result.
 
     ``realtime`` paces the twin's virtual time to the wall clock (for a person steering it:
-    :mod:`hexa.sim.paced`); a serial port runs in real time anyway."""
+    :mod:`hexa.sim.paced`); a serial port runs in real time anyway, its process set up as the
+    config's ``realtime`` section says (:mod:`hexa.runtime.host_setup`)."""
     robot = Robot.from_config(config, port=port, overrides=overrides, telemetry=telemetry)
 
     async def enter() -> T:
@@ -57,6 +59,7 @@ def run(
         return run_paced(enter())
     if robot.virtual:
         return run_virtual(enter())
+    host_setup.apply(robot.config.realtime)
     return run_realtime(enter())
 
 
