@@ -7,7 +7,7 @@ injected faults, in virtual time (hexa.emulator.faults + hexa.faults).
 | delay past the timeout         | the retry of the same READ takes the late reply            |
 | late reply, another register   | waited out, never taken for the other register            |
 | delay past every attempt       | BusTimeout after 3 attempts                               |
-| same READ after a lost one     | takes the late reply (the same answer)                    |
+| same READ after a lost one     | its own answer, never the late reply (told by its length) |
 | delay within the timeout       | every READ succeeds, later by the delay                   |
 | silence id@t                   | BusTimeout naming the servo after 3 attempts; others answer |
 | overload / overheat id@t       | error byte carries the flag, Torque Limit 0, shaft stops   |
@@ -21,7 +21,7 @@ import asyncio
 
 import pytest
 
-from hexa.bus import NO_RETRY, Bus
+from hexa.bus import NO_RETRY, Bus, RetryPolicy
 from hexa.emulator import ServoChain
 from hexa.emulator.faults import ChainFaults, install_faults
 from hexa.errors import BusTimeout, ConfigError, ServoError
@@ -108,20 +108,26 @@ def test_a_reply_delayed_past_every_attempt_is_a_bus_timeout() -> None:
     assert run_virtual(main()).stats.timeouts == 3
 
 
-def test_the_same_read_after_a_lost_one_may_take_its_late_reply() -> None:
-    # servo 1's replies come 5 ms late (timeout 3 ms): the READ gives up, the same READ just
-    # after it takes the late reply (the same answer)
+def test_a_late_reply_is_never_taken_by_the_next_read_of_the_same_register() -> None:
+    # servo 1's replies come 5 ms late (timeout 3 ms): the first READ gives up; the servo then
+    # moves. The next READ of the same register must answer with the new position, never take
+    # the first READ's late reply (the old one) for its own: it asks for one byte more, so the
+    # late reply is told apart by its length and discarded
     chain, _ = faulty_chain(FaultSpec(delay_ms=5.0), [1])
 
-    async def main() -> tuple[list[int], Bus]:
+    async def walk() -> tuple[int, int, Bus]:
         async with Bus(LoopbackTransport(chain), retry=NO_RETRY) as bus:
             with pytest.raises(BusTimeout):
                 await bus.read(1, "PRESENT_POSITION")
-            return [await bus.read(1, "PRESENT_POSITION") for _ in range(3)], bus
+            chain.servo(1).set("PRESENT_POSITION", 600)
+            bus.retry = RetryPolicy(max_attempts=3)
+            value = await bus.read(1, "PRESENT_POSITION")
+            again = await bus.read(1, "PRESENT_POSITION")
+            return value, again, bus
 
-    values, bus = run_virtual(main())
-    assert values == [512, 512, 512]
-    assert bus.stats.failures == 1
+    value, again, bus = run_virtual(walk())
+    assert (value, again) == (600, 600)
+    assert bus.stats.failures == 1 and bus.stats.wrong_id == 0
 
 
 def test_a_late_reply_is_never_taken_for_another_register() -> None:

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from hexa import log as hexa_log
 from hexa.bus.client import BusOperations
 from hexa.bus.fast_read import FastRead
+from hexa.bus.late import LateReplies
 from hexa.bus.retry import RetryPolicy
 from hexa.bus.settings import ServoSettings
 from hexa.bus.stats import BusStats, StatsRecorder
@@ -87,8 +88,8 @@ class Bus(FastRead, BusOperations, TransactionRunner):
         self._queue: deque[Transaction] = deque()
         self.codec = codec
         self._parser = codec.parser()
-        self._late: dict[int, tuple[float, bytes]] = {}
-        """servo id -> (until when a late reply may still come, the request it answers)"""
+        self._late = LateReplies()
+        """Replies that may still come after their attempt failed (:mod:`hexa.bus.late`)."""
         self._attempt_start = 0.0
         self._queued_until = 0.0
         self._rec = StatsRecorder()

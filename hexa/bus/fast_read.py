@@ -70,14 +70,16 @@ class FastRead:
                 bus._read_plans[key] = plan
         packet, timeout = plan
         late = bus._late
-        if late and servo_id in late:  # _outwait_late_reply's cases, inline
-            until, late_packet = late[servo_id]
-            if task.get_loop().time() >= until:
-                del late[servo_id]  # that reply can no longer come
-            elif late_packet != packet:  # a different request waits it out: the general path
+        if late and servo_id in late:  # a late reply of this length may still come
+            form = late.free_count(servo_id, address, count, bus.control_table.size,
+                                   task.get_loop().time())
+            if form is None:  # no READ of another length: the general path waits it out
                 return await BusOperations.read_bytes(bus, servo_id, address, count,
                                                       raise_on_error=raise_on_error)
-            # else the same request, which may take the late reply (the same answer)
+            if form != count:  # ask for more, so that the late reply is told apart
+                data = await self.read_bytes(servo_id, address, form,
+                                             raise_on_error=raise_on_error)
+                return data[:count]
         # transact's fast path, then _execute's first attempt (its Transaction made only
         # when something needs it: a fallback to _execute, or a cancellation after the write)
         guard = bus._guard

@@ -9,6 +9,7 @@ from collections.abc import Coroutine
 from typing import Any, Literal
 
 from hexa import log as hexa_log
+from hexa.bus.late import LATE_REPLY_WINDOW, LateReplies
 from hexa.bus.retry import RetryPolicy
 from hexa.bus.stats import StatsRecorder
 from hexa.bus.timing import Timing, byte_time
@@ -17,9 +18,6 @@ from hexa.errors import BusTimeout, CorruptReply
 from hexa.protocol.codec import Codec, StatusParser
 from hexa.protocol.packet import StatusPacket
 from hexa.transports.base import Transport
-
-LATE_REPLY_WINDOW = 2.0
-"""A reply later than this many timeouts after its request is taken as lost for good."""
 
 log = hexa_log.get_logger("hexa.bus")
 
@@ -130,7 +128,8 @@ class TransactionRunner(abc.ABC):
     _parser: StatusParser
     codec: Codec
     _rec: StatsRecorder
-    _late: dict[int, tuple[float, bytes]]
+    _late: LateReplies
+    """Replies that may still come after their attempt failed (:mod:`hexa.bus.late`)."""
     _last_error: dict[int, int]
     _attempt_start: float
     _queued_until: float
@@ -212,12 +211,10 @@ class TransactionRunner(abc.ABC):
                 outcome, status = await self._receive(txn, loop)
             txn.on_wire = False
             attempts = txn.attempts
-            if (outcome != _OK or attempts > 1) and reply_id is not None:
-                # A reply to this or an earlier attempt may still come. A retry of the same
-                # request may take it (same answer); a different request to this servo waits
-                # it out first (_outwait_late_reply).
-                self._late[reply_id] = (self._attempt_start + LATE_REPLY_WINDOW * timeout,
-                                        txn.packet)
+            if outcome != _OK and reply_id is not None:
+                # the failed attempt's reply may still come: this transaction's retries may
+                # take it (the same question), a later transaction must never (hexa.bus.late)
+                self._note_late(txn, self._attempt_start + LATE_REPLY_WINDOW * timeout)
             if outcome == _OK:
                 rec.latency.add(loop.time() - txn.t0)
                 for answer in txn.got if txn.expect else () if status is None else (status,):
@@ -310,6 +307,14 @@ class TransactionRunner(abc.ABC):
             await self._wait_wire(txn, loop)
         txn.on_wire = False
         rec.latency.add(loop.time() - txn.t0)
+
+    def _note_late(self, txn: Transaction, until: float) -> None:
+        """The replies ``txn``'s failed attempt still awaited may come until ``until``."""
+        if txn.expect:
+            for servo_id, n_params in txn.expect[len(txn.got):]:
+                self._late.note(servo_id, n_params, until)
+        elif txn.reply_id is not None:
+            self._late.note(txn.reply_id, txn.reply_params, until)
 
     async def _clear_way(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
         """Before an attempt: wait out a late reply it could be taken for, or (a reply-less
@@ -414,24 +419,29 @@ class TransactionRunner(abc.ABC):
                 if status is not None:
                     return _OK, status
                 continue
+            late = self._late
             for status in parser.feed(data):
                 if status.servo_id != txn.reply_id:
-                    rec.wrong_id += 1
+                    if not (late and late.arrived(status.servo_id, len(status.params))):
+                        rec.wrong_id += 1
                 elif len(status.params) != txn.reply_params:
-                    txn.bad_length = True
+                    if not (late and late.arrived(status.servo_id, len(status.params))):
+                        txn.bad_length = True
                 else:
                     return _OK, status
 
     def _collect(self, txn: Transaction, packets: list[StatusPacket]) -> StatusPacket | None:
         """Take the status packets of a request several servos answer, in their order; the
         last one once all have come."""
-        got, expect = txn.got, txn.expect
+        got, expect, late = txn.got, txn.expect, self._late
         for status in packets:
             servo_id, n_params = expect[len(got)]
             if status.servo_id != servo_id:
-                self._rec.wrong_id += 1
+                if not (late and late.arrived(status.servo_id, len(status.params))):
+                    self._rec.wrong_id += 1
             elif len(status.params) != n_params:
-                txn.bad_length = True
+                if not (late and late.arrived(status.servo_id, len(status.params))):
+                    txn.bad_length = True
             else:
                 got.append(status)
                 if len(got) == len(expect):
@@ -451,20 +461,25 @@ class TransactionRunner(abc.ABC):
                           error=str(self.codec.error_flags(error)), t=round(now, 6))
 
     async def _outwait_late_reply(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
-        """Before a request to a servo whose earlier, different request went unanswered, discard
-        whatever arrives until that request's reply can no longer come: Protocol 1.0 has no
-        sequence numbers, so it would pass for the answer to this one."""
-        assert txn.reply_id is not None
-        until, packet = self._late[txn.reply_id]
-        if loop.time() >= until:
-            del self._late[txn.reply_id]
+        """Before a fresh request whose reply would be as long as a late reply still pending
+        from the same servo, discard whatever arrives until that reply can no longer come:
+        Protocol 1.0 has no sequence numbers, so it would pass for the answer to this one. A
+        retry waits for nothing: a pending reply of its length is its own transaction's (a
+        fresh transaction found none, or waited it out)."""
+        if txn.attempts:
             return
-        if packet == txn.packet:
+        now = loop.time()
+        expect = txn.expect or ((txn.reply_id, txn.reply_params),)
+        untils = [(sid, n, self._late.pending(sid, n, now)) for sid, n in expect
+                  if sid is not None]
+        until = max((u for _, _, u in untils if u is not None), default=None)
+        if until is None:
             return
         while loop.time() < until:
             data = await self._transport.read(until)
             self._rec.bytes_rx += len(data)
-        self._late.pop(txn.reply_id, None)
+        for sid, n, _ in untils:
+            self._late.forget(sid, n)
 
     async def _wait_wire(self, txn: Transaction, loop: asyncio.AbstractEventLoop) -> None:
         """Let a request with no reply clear the line (and swallow its echo)."""
