@@ -16,6 +16,7 @@ Usage: ``.venv/bin/python benchmarks/trace_t_con.py [--config config/sim-rough.y
 from __future__ import annotations
 
 import argparse
+import bisect
 import contextlib
 import gc
 import json
@@ -41,6 +42,8 @@ collection's start and end (generation), ``d`` a deadline (1: slept for, 0: over
 
 
 PERIOD = [0.004]
+EVENT_NAMES: list[str] = []
+"""The robot's events (type, and phase where it has one), indexed by the ``e`` events."""
 
 
 def _instrument_transport() -> None:
@@ -84,6 +87,13 @@ def _instrument_loop(robot: Robot, ticks: list[tuple[float, float, int, int]]) -
 
     robot.loop.add_listener(on_tick)
 
+    def on_event(event: Any) -> None:
+        phase = getattr(event, "phase", None)
+        EVENT_NAMES.append(type(event).__name__ + (f":{phase}" if phase else ""))
+        EVENTS.append((time.monotonic(), "e", len(EVENT_NAMES) - 1))
+
+    robot.events.add_tap(on_event)
+
 
 def _instrument_deadlines() -> None:
     """Stamp each deadline a control loop computes (1: one to sleep until, 0: an overrun)."""
@@ -113,17 +123,16 @@ def analyse(period: float, ticks: list[tuple[float, float, int, int]],
     writes = [(t, n) for t, kind, n in events if kind == "w"]
     reads = [(t, n) for t, kind, n in events if kind == "r"]
     ids = [(t, n) for t, kind, n in events if kind == "i"]
+    happened = [(t, n) for t, kind, n in events if kind == "e"]
     # each tick's parts: [wake late, write→first reply, each later reply, end of tick → next]
     parts: list[dict[str, Any]] = []
-    scheduled = None
+    id_times = [t for t, _ in ids]
+    event_times = [t for t, _ in happened]
     wi = ri = 0
     di = 0
     for index, (start, finished, _, timeouts) in enumerate(ticks[:-1]):
         while di < len(deadlines) and deadlines[di][0] <= start:
             di += 1
-        # the deadline computed just before this tick started
-        t_dl, ok = deadlines[di - 1] if di else (start, 0)
-        scheduled = (t_dl if not ok else None)
         while wi < len(writes) and writes[wi][0] < start:
             wi += 1
         while ri < len(reads) and reads[ri][0] < start:
@@ -132,12 +141,17 @@ def analyse(period: float, ticks: list[tuple[float, float, int, int]],
         while wi < len(writes) and writes[wi][0] <= finished:
             tick_writes.append(writes[wi])
             wi += 1
-        read_ids = [n for t, n in ids if start <= t <= finished]
+        read_ids = [n for _, n in ids[bisect.bisect_left(id_times, start):
+                                      bisect.bisect_right(id_times, finished)]]
         replies = []
         while ri < len(reads) and reads[ri][0] <= finished:
             replies.append(reads[ri])
             ri += 1
         nxt = deadlines[di] if di < len(deadlines) else None
+        until = nxt[0] if nxt else finished
+        tick_events = [EVENT_NAMES[n] for _, n in
+                       happened[bisect.bisect_left(event_times, start):
+                                bisect.bisect_right(event_times, until)]]
         gc_ms = sum(min(b, nxt[0] if nxt else b) - max(a, start) for a, b, _ in gcs
                     if b > start and a < (nxt[0] if nxt else finished)) * 1e3
         gc_gen = max((g for a, b, g in gcs if b > start and a < (nxt[0] if nxt else finished)),
@@ -151,10 +165,11 @@ def analyse(period: float, ticks: list[tuple[float, float, int, int]],
         prev_timeouts = ticks[index - 1][3] if index else timeouts
         parts.append({
             "tick": index, "start": start,
-            "late_wake_ms": None if scheduled is None else 0.0,
+            "late_wake_ms": 0.0,
             "io_ms": (finished - start) * 1e3,
             "host_ms": ((nxt[0] if nxt else finished) - finished) * 1e3,
-            "txn_ms": txns, "ids": read_ids, "timeouts": timeouts - prev_timeouts,
+            "txn_ms": txns, "ids": read_ids, "events": tick_events,
+            "timeouts": timeouts - prev_timeouts,
             "gc_ms": gc_ms, "gc_gen": gc_gen,
             "overran": bool(nxt is not None and nxt[1] == 0),
         })

@@ -8,12 +8,14 @@ thread; nothing else runs during the spin, which never outlasts ``spin_s``.
 
 ``collect``: at :meth:`TickSlack.start` everything alive (the robot, its plugins, the modules)
 is collected once and frozen (``gc.freeze``: later collections never scan it) and automatic
-collection is turned off; young collections then run in a tick's spare time — before the wait,
+collection is turned off. A collection then runs only in a tick's spare time, before its wait,
 where the time to the deadline exceeds what a collection of that generation has taken (its
-:class:`~hexa.clock.DurationEstimate` bound) — in the order Python's own thresholds would
-(generation 1 every ``threshold1`` young ones, generation 2 every ``threshold2`` of those).
-Should no tick have room for :data:`FORCE_AFTER` thresholds' worth of allocations, a young
-collection runs anyway. :meth:`TickSlack.stop` turns automatic collection back on.
+:class:`~hexa.clock.DurationEstimate` bound; :data:`UNMEASURED_S` before the first), in the
+order Python's own thresholds would (generation 1 every ``threshold1`` young ones, generation
+2 every ``threshold2`` of those). Should no tick have room for :data:`FORCE_AFTER` thresholds'
+worth of allocations, a young collection runs anyway. :meth:`TickSlack.stop` turns automatic
+collection back on. (A walk's steady state allocates about as much as it frees: after the
+freeze, a walk of seconds over a pty needs no collection at all.)
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from hexa.clock import DurationEstimate
 FORCE_AFTER = 20
 """A young collection runs regardless of the slack once this many thresholds of allocations
 went uncollected."""
+UNMEASURED_S = (0.5e-3, 1e-3, 5e-3)
+"""The room a collection of each generation needs before one was timed [s]."""
 
 
 class TickSlack:
@@ -84,7 +88,7 @@ class TickSlack:
         room = deadline - clock() - self.spin_s
         while generation >= 0:
             bound = self._cost[generation].bound
-            if bound is None or bound <= room:
+            if (UNMEASURED_S[generation] if bound is None else bound) <= room:
                 break
             generation -= 1
         if generation < 0:
