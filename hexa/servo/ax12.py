@@ -163,6 +163,17 @@ class AX12Bank:
         self._capped: set[int] = set()
         """Servos whose Moving Speed caps the set point's travel."""
 
+    def copy(self) -> AX12Bank:
+        """A bank of its own in the same state: every array, list and set copied (the
+        parameters shared: nothing changes them)."""
+        clone = object.__new__(type(self))
+        state = clone.__dict__
+        for name, value in self.__dict__.items():
+            kind = type(value)
+            state[name] = value.copy() if kind is np.ndarray or kind is list or kind is set \
+                else value
+        return clone
+
     # -- settings ---------------------------------------------------------------------------
 
     def load(self, i: int, memory: Buffer) -> None:
@@ -197,6 +208,17 @@ class AX12Bank:
     def _load_motion(self, i: int, view: memoryview) -> None:
         goal = view[_GOAL] | view[_GOAL + 1] << 8
         speed = view[_SPEED] | view[_SPEED + 1] << 8
+        if self._speed_word[i] == speed and not self.wheel[i]:
+            # Moving Speed as loaded (and no wheel: load() resets the words when that
+            # changes): only the goal can change, clamped as below; cap and steps stay.
+            if self._goal_word[i] != goal:
+                self._goal_word[i] = goal
+                low, high = self._limits[i]
+                value = low if low > goal else goal  # min(max(goal, low), high)
+                self.goal[i] = high if high < value else value
+            if not self._profiled:
+                self.setpoint[...] = self.goal  # np.copyto, without its Python-level dispatch
+            return
         if self._goal_word[i] == goal and self._speed_word[i] == speed:
             if not self._profiled:
                 np.copyto(self.setpoint, self.goal)
