@@ -8,10 +8,12 @@ the servo is memory and protocol, these move its shaft with the law of :mod:`hex
 
 from __future__ import annotations
 
+import importlib
 import math
+import os
 import struct
-from collections.abc import Iterable, Mapping, Sequence
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,6 +25,7 @@ from hexa.emulator.servo import EmulatedServo
 from hexa.protocol.control_table import AX12A, register_from_baud
 from hexa.protocol.errors import ErrorFlag
 from hexa.servo.ax12 import F64, HEAT_EVERY, TICKS_PER_RAD, AX12Bank
+from hexa.servo.free_shaft import PURE_PYTHON_ENV
 
 if TYPE_CHECKING:
     from hexa.emulator.registers import StoredGoals
@@ -192,38 +195,70 @@ class BankSyncWrites:
         not loaded. False, with nothing changed, otherwise: then the general path
         (:meth:`RegisterFile.store_goals`, :meth:`on_sync_write_rows`) decides."""
         words = file.words
-        ids = params[2::3]
-        if words is None or len(set(ids)) != len(ids):
+        if words is None:
             return False
         bank = self.sync_bank
-        # The bank's per-servo bookkeeping, read and written as load_goals does.
-        speed_words, goal_words, wheel = bank._speed_word, bank._goal_word, bank.wheel
-        any_wheel = bank._any_wheel
-        half = file.size // 2
-        taken: list[tuple[int, int, int]] = []
-        for servo_id, goal in _GOAL_SLICE.iter_unpack(params[2:]):
-            row = row_of_id[servo_id]
-            if row < 0:
-                continue
-            base = row * half
-            if not (goal <= MAX_GOAL and words[base + _CW_WORD] <= goal <= words[base + _CCW_WORD]):
-                return False
-            if speed_words[row] != words[base + _SPEED_WORD] or (any_wheel and wheel[row]):
-                return False
-            taken.append((row, goal, base))
-        if not taken:
-            return True
-        limits, goal_array = bank._limits, bank.goal
-        for row, goal, base in taken:
-            words[base + _GOAL_WORD] = goal
-            if goal_words[row] != goal:
-                goal_words[row] = goal
-                low, high = limits[row]
-                value = low if low > goal else goal  # AX12Bank.load_goals' clamp
-                goal_array[row] = high if high < value else value
-        if not bank._profiled:
-            bank.setpoint[...] = goal_array  # np.copyto, without its Python-level dispatch
-        return True
+        # the bank's per-servo bookkeeping, read and written as load_goals does
+        taken = _TAKE_GOALS(words, params, row_of_id, file.size // 2, bank._speed_word,
+                            bank._goal_word, bank.wheel, bank._any_wheel, bank._limits,
+                            bank.goal, _GOAL_LAYOUT)
+        if taken == 1 and not bank._profiled:
+            bank.setpoint[...] = bank.goal  # np.copyto, without its Python-level dispatch
+        return taken != 0
+
+
+def take_goals_python(
+    words: memoryview, params: bytes, row_of_id: Sequence[int], half: int,
+    speed_words: list[int], goal_words: list[int], wheel: NDArray[np.bool_], any_wheel: bool,
+    limits: list[tuple[float, float]], goal: F64, layout: tuple[int, int, int, int, int],
+) -> int:
+    """:meth:`BankSyncWrites.take_goal_positions`' pass over the register file's ``words``
+    (``half`` a servo) and the bank's lists and arrays: 0 when a slice is refused (nothing
+    changed), 1 when every slice was taken, 2 when no slice was the chain's. ``layout``: the
+    words of CW and CCW Angle Limit, Goal Position and Moving Speed, and the highest goal.
+    :mod:`hexa.emulator._sync_goals` is the same in C."""
+    cw_word, ccw_word, goal_word, speed_word, max_goal = layout
+    ids = params[2::3]
+    if len(set(ids)) != len(ids):
+        return 0
+    taken: list[tuple[int, int, int]] = []
+    for servo_id, value in _GOAL_SLICE.iter_unpack(params[2:]):
+        row = row_of_id[servo_id]
+        if row < 0:
+            continue
+        base = row * half
+        if not (value <= max_goal and words[base + cw_word] <= value <= words[base + ccw_word]):
+            return 0
+        if speed_words[row] != words[base + speed_word] or (any_wheel and wheel[row]):
+            return 0
+        taken.append((row, value, base))
+    if not taken:
+        return 2
+    for row, value, base in taken:
+        words[base + goal_word] = value
+        if goal_words[row] != value:
+            goal_words[row] = value
+            low, high = limits[row]
+            clamped = low if low > value else value  # AX12Bank.load_goals' clamp
+            goal[row] = high if high < clamped else clamped
+    return 1
+
+
+def _compiled_take() -> Callable[..., int] | None:
+    if os.environ.get(PURE_PYTHON_ENV, "") not in ("", "0"):
+        return None
+    try:
+        module: Any = importlib.import_module("hexa.emulator._sync_goals")
+    except ImportError:
+        return None
+    return module.take  # type: ignore[no-any-return]
+
+
+_GOAL_LAYOUT = (_CW_WORD, _CCW_WORD, _GOAL_WORD, _SPEED_WORD, MAX_GOAL)
+TAKE_GOALS_COMPILED = _compiled_take()
+"""The C pass (:mod:`hexa.emulator._sync_goals`, built with the package where a compiler is
+present), ``None`` without it or with ``HEXA_PURE_PYTHON`` set at import."""
+_TAKE_GOALS: Callable[..., int] = TAKE_GOALS_COMPILED or take_goals_python
 
 
 class DynamicShaft(BankSyncWrites):
