@@ -32,7 +32,7 @@ from hexa.events import FootStrike, GaitCycle, PhaseChange
 from hexa.gaits.command import IDENTITY, CycleMotion, compose, repose
 from hexa.gaits.contracts import SwingDown, SwingDownStep, SwingEnd, SwingOutcome, Ticks
 from hexa.gaits.heading import HeadingHold
-from hexa.gaits.motion import move_feet
+from hexa.gaits.motion import linear, motion_ticks, move_feet
 from hexa.gaits.sway import sway
 from hexa.kinematics import BodyPose, Vec3
 
@@ -143,12 +143,9 @@ class Gait(abc.ABC):
         """Nominal duration of one step (swing up, forward, down, body shift) [s], in whole
         control ticks: what a velocity command is turned into a stride with."""
         gait = self.gait
-
-        def ticks(d: float) -> int:
-            return max(1, round(d / t_con_s))
-
-        phases = (gait.swing_up_s, gait.swing_forward_s, gait.t_des_s, leveling_s)
-        return sum(ticks(d) for d in phases) * t_con_s
+        moves = (gait.swing_up_s, gait.swing_forward_s, leveling_s)  # smooth motions
+        ticks = sum(motion_ticks(d, t_con_s) for d in moves)
+        return (ticks + motion_ticks(gait.t_des_s, t_con_s, linear)) * t_con_s
 
     def cycle_duration_s(self, t_con_s: float, leveling_s: float) -> float:
         """Nominal duration of a gait cycle (every group of the order steps once) [s]."""

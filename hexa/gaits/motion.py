@@ -4,6 +4,11 @@ Each motion commands one set of set points per control tick and waits for the ti
 runs exactly as fast as the control loop and stops cleanly when cancelled. The target is
 checked before the first step: an unreachable one raises
 :class:`~hexa.errors.KinematicsError` naming the leg, and nothing has moved.
+
+A motion lasts its duration in whole ticks (:func:`motion_ticks`), and a :func:`smooth` one at
+least :data:`SMOOTH_MIN_TICKS`: sampled at one or two ticks the smoothstep is a jump of the
+whole or half the way, and the servos arrive at full speed (at t_con 48 ms a 0.1 s body shift
+would move the trunk 2 cm a tick and end in a jump the stance feet slip under).
 """
 
 from __future__ import annotations
@@ -28,6 +33,18 @@ def linear(u: float) -> float:
 def smooth(u: float) -> float:
     """Smoothstep: zero velocity at both ends (no jerk into the trunk at start and stop)."""
     return u * u * (3.0 - 2.0 * u)
+
+
+SMOOTH_MIN_TICKS = 3
+"""Fewest ticks a :func:`smooth` motion takes: its first and last steps are then at most 26 %
+of the way (at two ticks, half)."""
+
+
+def motion_ticks(duration_s: float, t_con_s: float, profile: Profile = smooth) -> int:
+    """Ticks a motion of ``duration_s`` with ``profile`` takes at t_con: its duration rounded to
+    whole ticks (at least one), and at least :data:`SMOOTH_MIN_TICKS` when smooth."""
+    n = max(1, round(duration_s / t_con_s))
+    return max(n, SMOOTH_MIN_TICKS) if profile is smooth else n
 
 
 def lerp(a: Vec3, b: Vec3, u: float) -> Vec3:
@@ -59,7 +76,7 @@ async def move_feet(
     body = ctx.odometry.body
     ctx.kinematics.set_points(targets, body)  # reachable, or raise before moving
     starts = {leg: ctx.odometry.foot(leg) for leg in targets}
-    n = ctx.steps(duration_s)
+    n = motion_ticks(duration_s, ctx.t_con, profile)
     if len(targets) != 1:
         for k in range(1, n + 1):
             u = profile(k / n)
@@ -104,7 +121,7 @@ async def move_body(
     feet = dict(ctx.odometry.feet)
     ctx.kinematics.set_points(feet, target)  # reachable, or raise before moving
     a = ctx.odometry.body
-    n = ctx.steps(duration_s)
+    n = motion_ticks(duration_s, ctx.t_con, profile)
     kinematics, joints, odometry = ctx.kinematics, ctx.joints, ctx.odometry
     # lerp_pose's differences, taken once (the same values at every step)
     dx, dy, dz = target.x - a.x, target.y - a.y, target.z - a.z
@@ -132,7 +149,7 @@ async def move_joints(
     profile: Profile = smooth,
 ) -> None:
     """Interpolate servos from ``start`` to ``targets`` in joint space (ticks)."""
-    n = ctx.steps(duration_s)
+    n = motion_ticks(duration_s, ctx.t_con, profile)
     for k in range(1, n + 1):
         u = profile(k / n)
         ctx.joints.command(

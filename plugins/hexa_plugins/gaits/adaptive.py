@@ -410,14 +410,33 @@ class AdaptiveGait(Gait):
             return replace(outcome, set_points=hold, foot=foot)
         return outcome
 
+    def path_fraction(self, step: SwingDownStep) -> float | None:
+        """How far along its swing-down path the leg is by its read joints (0 at θ_init, 1 at
+        θ_fin; the mean over the read joints that move), at most step k's fraction."""
+        swing = step.swing
+        fractions = []
+        for index, sid in enumerate(swing.servo_ids):
+            read = step.positions.get(sid)
+            delta = swing.fin[index] - swing.init[index]
+            if read is not None and abs(delta) >= 1.0:
+                fractions.append((read - swing.init[index]) / delta)
+        if not fractions:
+            return None
+        return max(0.0, min(step.k / swing.n_steps, sum(fractions) / len(fractions)))
+
     def hold_set_points(self, step: SwingDownStep) -> tuple[int, ...]:
         """Set points holding a struck leg: each read joint at its read position plus
         ``press_ticks`` in the swing-down's direction, the others at their set points."""
         out = []
+        u = self.path_fraction(step)
         for index, sid in enumerate(step.swing.servo_ids):
             read = step.positions.get(sid)
             if read is None:
-                out.append(step.set_points[index])
+                if u is None:
+                    out.append(step.set_points[index])
+                else:
+                    a, b = step.swing.init[index], step.swing.fin[index]
+                    out.append(round(a + (b - a) * u))
                 continue
             delta = step.swing.fin[index] - step.swing.init[index]
             push = math.copysign(self.press_ticks, delta) if delta else 0.0
