@@ -14,7 +14,7 @@ would move the trunk 2 cm a tick and end in a jump the stance feet slip under).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from hexa.kinematics import BodyPose, Vec3
@@ -70,13 +70,19 @@ async def move_feet(
     duration_s: float,
     *,
     profile: Profile = smooth,
-) -> None:
+    read: Sequence[int] = (),
+    read_ticks: int = 0,
+) -> list[Mapping[int, int]]:
     """Move the feet of ``targets``' legs in straight lines (odometry frame) to their targets,
-    the trunk held still. ``owner`` must hold those legs' joints."""
+    the trunk held still. ``owner`` must hold those legs' joints. The servos ``read`` are read
+    in the motion's last ``read_ticks`` ticks; returns those ticks' positions, oldest first."""
     body = ctx.odometry.body
     ctx.kinematics.set_points(targets, body)  # reachable, or raise before moving
     starts = {leg: ctx.odometry.foot(leg) for leg in targets}
     n = motion_ticks(duration_s, ctx.t_con, profile)
+    read = tuple(read)
+    first_read = n - read_ticks + 1 if read else n + 1
+    positions: list[Mapping[int, int]] = []
     if len(targets) != 1:
         for k in range(1, n + 1):
             u = profile(k / n)
@@ -84,8 +90,11 @@ async def move_feet(
             ctx.joints.command(owner, ctx.kinematics.set_points(feet, body))
             for leg, p in feet.items():
                 ctx.odometry.set_foot(leg, p)
-            await ctx.tick()
-        return
+            if k >= first_read:
+                positions.append((await ctx.tick(read)).positions)
+            else:
+                await ctx.tick()
+        return positions
     # A swing: one foot. The same arithmetic (lerp, the trunk-frame foot of
     # BodyKinematics.set_points, the leg's set points) without the per-tick dicts.
     ((leg, target),) = targets.items()
@@ -105,7 +114,11 @@ async def move_feet(
              r02 * d0 + r12 * d1 + r22 * d2)
         ))
         odometry.set_foot(leg, foot)
-        await ctx.tick()
+        if k >= first_read:
+            positions.append((await ctx.tick(read)).positions)
+        else:
+            await ctx.tick()
+    return positions
 
 
 async def move_body(

@@ -89,7 +89,7 @@ class AdaptiveGait(Gait):
     accepted_params = frozenset({
         "order", "reads", "press_ticks", "search_depth_m", "reach_depth_m", "stall_cycles",
         "stall_fraction", "monitor_reads", "detector", "settle_s", "settle_ticks", "dynamic",
-        "body_sway", "probe_m", "search_again", "relift_m",
+        "body_sway", "probe_m", "search_again", "relift_m", "settle_rest_s",
     })
 
     def __init__(self, *, robot: RobotDescription, gait: Any, params: Any = None) -> None:
@@ -115,6 +115,7 @@ class AdaptiveGait(Gait):
         )
         self.settle_s = _number(p, "settle_s", 0.15, low=0.0, high=5.0)
         self.settle_ticks = _number(p, "settle_ticks", 6.0, low=0.0, high=100.0)
+        self.settle_rest_s = _number(p, "settle_rest_s", 0.008, low=0.0, high=1.0)
         self.monitor_reads = int(_number(p, "monitor_reads", 3, low=0, high=18))
         self.probe_m = _number(p, "probe_m", 0.0, low=0.0, high=LIMIT_MARGIN_M)
         self.relift_m = _number(p, "relift_m", 0.0, low=0.0, high=0.1)
@@ -223,10 +224,13 @@ class AdaptiveGait(Gait):
             ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_forward"))
             since = ctx.now()
             top = (foothold[0], foothold[1], lift)
-            await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s)
+            ahead = self.settle_ahead(ctx)
+            arriving = await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s,
+                                       read=self.settle_reads(ctx, leg) if ahead else (),
+                                       read_ticks=2)
             self._down.add(leg)
             try:
-                await self.settle(ctx, leg)
+                await self.settle(ctx, leg, arriving)
                 sag = self._sag[leg] = sag_correction(ctx, stance_legs, since)
                 ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_down"))
                 outcome = await self.swing_down(ctx, leg, owner, top, foothold)
@@ -261,23 +265,60 @@ class AdaptiveGait(Gait):
         self._sag[leg] = sag
         return await self.swing_down(ctx, leg, owner, back, start)
 
-    async def settle(self, ctx: GaitContext, leg: str) -> int:
-        """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
-        set point (at most ``settle_s``): a swing-down must start from rest at its θ_init, or
-        the servo's remaining travel reads as a strike. Returns the ticks waited."""
+    def settle_reads(self, ctx: GaitContext, leg: str) -> list[int]:
+        """The servo ids :meth:`settle` waits on: the leg's read joints (default the femur)."""
         ids = ctx.joints.leg_ids(leg)
         names = ctx.kinematics.leg(leg).joints
-        read = [ids[names.index(j)] for j in self.reads or ("femur",) if j in names]
+        return [ids[names.index(j)] for j in self.reads or ("femur",) if j in names]
+
+    def settle_ahead(self, ctx: GaitContext) -> bool:
+        """Whether :meth:`settle` may end on a read joint's arrival *by the next tick*: when
+        one tick gives it ``settle_rest_s`` of rest before the swing-down's first judged read
+        (at t_con 48 ms, not at 4 ms)."""
+        return ctx.t_con >= self.settle_rest_s
+
+    async def settle(
+        self, ctx: GaitContext, leg: str, arriving: Sequence[Mapping[int, int]] = ()
+    ) -> int:
+        """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
+        set point (at most ``settle_s``): a swing-down must start from rest at its θ_init, or
+        the servo's remaining travel reads as a strike. The swing-down's first step is never
+        judged, so its first judged read comes two ticks after the read that ended the wait.
+        When one tick is rest enough (:meth:`settle_ahead`), the wait also ends on a joint that
+        will be there by the next tick: its last two reads (``arriving``, the swing-forward's
+        last two ticks; then the wait's own) close the rest of the gap within one more tick
+        at the rate they close it — the swing-down's unjudged first step then goes out in the
+        tick that would only have confirmed the arrival. Returns the ticks waited."""
+        read = self.settle_reads(ctx, leg)
+        ahead = self.settle_ahead(ctx)
+        seen = list(arriving)[-2:]
+        if seen and self._arrives(ctx, read, seen, ahead=ahead):
+            return 0
         for n in range(max(0, ctx.steps(self.settle_s)) if self.settle_s > 0 else 0):
             tick = await ctx.tick(read=read)
-            far = [
-                sid for sid in read
-                if sid in tick.positions
-                and abs(tick.positions[sid] - (ctx.joints.set_point(sid) or 0)) > self.settle_ticks
-            ]
-            if not far:
+            seen = [*seen[-1:], tick.positions]
+            if self._arrives(ctx, read, seen, ahead=ahead):
                 return n + 1
         return 0
+
+    def _arrives(self, ctx: GaitContext, read: Sequence[int],
+                 seen: Sequence[Mapping[int, int]], *, ahead: bool) -> bool:
+        """Whether every joint of ``read`` is within ``settle_ticks`` of its set point by the
+        last read of ``seen`` — or, with ``ahead``, will be by the next tick at the rate its
+        last two reads closed the gap."""
+        last = seen[-1]
+        before = seen[-2] if ahead and len(seen) > 1 else {}
+        for sid in read:
+            if sid not in last:
+                continue
+            goal = ctx.joints.set_point(sid) or 0
+            gap = abs(goal - last[sid])
+            if gap <= self.settle_ticks:
+                continue
+            closing = abs(goal - before[sid]) - gap if sid in before else 0.0
+            if closing <= 0 or gap - closing > self.settle_ticks:
+                return False
+        return True
 
     @staticmethod
     def commanded_foot(ctx: GaitContext, leg: str) -> Vec3:
@@ -410,33 +451,14 @@ class AdaptiveGait(Gait):
             return replace(outcome, set_points=hold, foot=foot)
         return outcome
 
-    def path_fraction(self, step: SwingDownStep) -> float | None:
-        """How far along its swing-down path the leg is by its read joints (0 at θ_init, 1 at
-        θ_fin; the mean over the read joints that move), at most step k's fraction."""
-        swing = step.swing
-        fractions = []
-        for index, sid in enumerate(swing.servo_ids):
-            read = step.positions.get(sid)
-            delta = swing.fin[index] - swing.init[index]
-            if read is not None and abs(delta) >= 1.0:
-                fractions.append((read - swing.init[index]) / delta)
-        if not fractions:
-            return None
-        return max(0.0, min(step.k / swing.n_steps, sum(fractions) / len(fractions)))
-
     def hold_set_points(self, step: SwingDownStep) -> tuple[int, ...]:
         """Set points holding a struck leg: each read joint at its read position plus
         ``press_ticks`` in the swing-down's direction, the others at their set points."""
         out = []
-        u = self.path_fraction(step)
         for index, sid in enumerate(step.swing.servo_ids):
             read = step.positions.get(sid)
             if read is None:
-                if u is None:
-                    out.append(step.set_points[index])
-                else:
-                    a, b = step.swing.init[index], step.swing.fin[index]
-                    out.append(round(a + (b - a) * u))
+                out.append(step.set_points[index])
                 continue
             delta = step.swing.fin[index] - step.swing.init[index]
             push = math.copysign(self.press_ticks, delta) if delta else 0.0
