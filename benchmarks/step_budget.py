@@ -7,8 +7,9 @@ events. A step runs from one body shift's end (:class:`~hexa.events.LevelingDone
 next. Per step, averaged over the walk:
 
 - durations: ``lift`` (swing-up), ``forward`` (swing-forward), ``settle`` (the wait before the
-  swing-down), ``down`` (from the group's first swing-down to its last leg's stance, second
-  searches included), ``shift`` (the body shift), and ``searches`` (second searches a step);
+  group's first swing-down), ``down`` (from there to its last leg's stance: the other legs'
+  waits, the swing-downs, second searches), ``shift`` (the body shift); ``long_downs``: the
+  swing-downs a step that lasted over 1.25 t_des (a second search, a search to the bottom);
 - the trunk's true advance along the start heading in each of those phases, and the mean
   along-track slide of the feet standing in it (the stance tripod; in the shift, all six);
 - ``odometry``: the advance the gait's odometry counts (its trunk pose at each LevelingDone).
@@ -20,6 +21,7 @@ Usage: ``.venv/bin/python benchmarks/step_budget.py --cell 48,1.0 [--cell 4,1.0]
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 from pathlib import Path
@@ -34,6 +36,7 @@ PHASES = ("lift", "forward", "settle", "down", "shift")
 def record(t_con_ms: float, t_des_s: float, seed: int,
            extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """One Table 1 traversal of the cell on terrain ``seed`` with its per-tick truth."""
+    from hexa.errors import HexaError
     from hexa.events import Event, FootStrike, LevelingDone, NoGround, PhaseChange
     from hexa.experiments.harness import derive_seed
     from hexa.experiments.table1 import DEFAULTS, cell_overrides
@@ -73,7 +76,7 @@ def record(t_con_ms: float, t_des_s: float, seed: int,
         reason = "done"
         try:
             await robot.walk(distance_m=2.1, duration_s=300.0)
-        except Exception as exc:  # noqa: BLE001 - a stall ends the traversal
+        except HexaError as exc:  # a stall ends the traversal
             reason = f"fault: {exc}"
         return {"legs": list(world.rm.legs), "heading": heading, "reason": reason,
                 "fell": robot.backend.fell(),
@@ -81,7 +84,7 @@ def record(t_con_ms: float, t_des_s: float, seed: int,
                 else robot.contact_truth.summary().as_dict()}
 
     out: dict[str, Any] = run(main, cfg)
-    out.update(rows=rows, marks=marks, t_con_s=t_con_ms / 1000.0,
+    out.update(rows=rows, marks=marks, t_con_s=t_con_ms / 1000.0, t_des_s=t_des_s,
                swing_forward_s=float(overrides["gait.swing_forward_s"]))
     return out
 
@@ -103,7 +106,7 @@ def budget(rec: dict[str, Any]) -> dict[str, Any]:
     odo: list[float] = []
     crossed = trunk - trunk[0] >= 2.1
     end_t = t[int(np.argmax(crossed))] if crossed.any() else t[-1]
-    for a, b in zip(leveled, leveled[1:], strict=False):
+    for a, b in itertools.pairwise(leveled):
         a_t, b_t = a[0], b[0]
         if b_t > end_t:
             break
@@ -117,12 +120,11 @@ def budget(rec: dict[str, Any]) -> dict[str, Any]:
         downs = [m[0] for m in inside if m[1] == "swing_down"]
         down = min(downs)
         stance_t = max(m[0] for m in inside if m[1] == "stance")
-        # second searches: a leg with more than one strike/noground-free restart is counted
-        # by its extra swing_forward-like travel: a NoGround or a strike after a bottom
-        searches.append(sum(1 for m in inside if m[1] == "noground")
-                        + _second_searches(inside))
+        started = {m[2]: m[0] for m in inside if m[1] == "swing_down"}
+        searches.append(sum(1 for m in inside if m[1] == "stance" and m[2] in started
+                            and m[0] - started[m[2]] > 1.25 * rec["t_des_s"]))
         cut = [a_t, fwd, fwd_end, down, stance_t, b_t]
-        for p, (u, v) in zip(PHASES, zip(cut, cut[1:], strict=False), strict=True):
+        for p, (u, v) in zip(PHASES, itertools.pairwise(cut), strict=True):
             i, j = (int(x) for x in np.searchsorted(t, [u, v]))
             j = min(j, len(t) - 1)
             dur[p].append(v - u)
@@ -144,15 +146,9 @@ def budget(rec: dict[str, Any]) -> dict[str, Any]:
         "slide_mm": {p: mean(slide[p], 1000) for p in PHASES},
         "true_mm": mean([sum(adv[p][k] for p in PHASES) for k in range(n)], 1000),
         "odometry_mm": mean(odo, 1000),
-        "searches": mean([float(s) for s in searches]),
+        "long_downs": mean([float(s) for s in searches]),
         "contact": {k: (rec["contact"] or {}).get(k) for k in ("false", "missed")},
     }
-
-
-def _second_searches(inside: list[tuple[float, str, str | None, Any]]) -> int:
-    """Swing-downs in the step that ended in a strike after the leg's first search reached
-    the bottom: the gait publishes no event for it, so none is counted here."""
-    return 0
 
 
 def main() -> None:

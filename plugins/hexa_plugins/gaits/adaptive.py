@@ -451,14 +451,27 @@ class AdaptiveGait(Gait):
             return replace(outcome, set_points=hold, foot=foot)
         return outcome
 
+    def read_under(self, step: SwingDownStep) -> tuple[int, ...]:
+        """The set points a strike's reading shows the leg under. A tick reads right after
+        its write, so the reading is the servos' answer to the step before: when a tick gives
+        a servo ``settle_rest_s`` to come to rest there (t_con 48 ms), that step's set points
+        — the leg's unread joints are held there, not one step deeper (at t_des 1 s, 4.5 mm
+        of descent pressing the trunk back until the body shift); at a finer t_con the servos
+        trail several steps and this step's set points stand."""
+        if step.k > 1 and step.swing.t_con >= self.settle_rest_s:
+            return step.swing.set_point(step.k - 1)
+        return step.set_points
+
     def hold_set_points(self, step: SwingDownStep) -> tuple[int, ...]:
         """Set points holding a struck leg: each read joint at its read position plus
-        ``press_ticks`` in the swing-down's direction, the others at their set points."""
+        ``press_ticks`` in the swing-down's direction, the others at the set points the read
+        shows the leg under (:meth:`read_under`)."""
         out = []
+        under = self.read_under(step)
         for index, sid in enumerate(step.swing.servo_ids):
             read = step.positions.get(sid)
             if read is None:
-                out.append(step.set_points[index])
+                out.append(under[index])
                 continue
             delta = step.swing.fin[index] - step.swing.init[index]
             push = math.copysign(self.press_ticks, delta) if delta else 0.0
