@@ -77,6 +77,11 @@ class World:
         self._pos = self.rm.tick_zero.copy()
         self._zero = self.rm.tick_zero
         self._ctrl = self.data.ctrl
+        self._servo_constants = list(zip(self._zero.tolist(), self.rm.tick_sign.tolist(),
+                                         self.rm.tick_rad.tolist(), self._scale.tolist(),
+                                         strict=True))
+        """Per servo, :meth:`servo_state`'s constants as Python floats (tick zero, sign,
+        radians per tick, ticks/s per rad/s)."""
         self._trunk_xpos = self.data.xpos[self.rm.trunk_body]
         """The trunk's row of ``xpos`` (a view: MuJoCo updates it in place)."""
         self._sensordata = self.data.sensordata
@@ -110,6 +115,10 @@ class World:
         self._leg_index = {leg: i for i, leg in enumerate(self.rm.legs)}
         self._foot_radius = [float(self.model.geom_size[f][0]) for f in self.rm.foot_geoms]
         self._robot_flags = [bool(v) for v in self.rm.robot_geoms]
+        self._geom_xpos = self.data.geom_xpos
+        self._grounded_geoms: frozenset[int] = frozenset()
+        self._grounded_at = -1
+        """:meth:`_grounded`'s geoms and the physics step they are of (-1: none yet)."""
         """:attr:`foot_truth`'s constants: leg index, foot sphere radius, robot geom or not."""
         self.stance_ticks = self._stance_ticks()
         """Stance set points in servo order."""
@@ -140,6 +149,7 @@ class World:
         mujoco.mj_forward(self.model, d)
         self.law.setpoint[:] = ticks
         self.steps = 0
+        self._grounded_at = -1
         self.imu.clear()
 
     def hold(self, goals: Sequence[float] | F64, *, torque: bool = True) -> None:
@@ -172,6 +182,7 @@ class World:
     def reset_clock(self) -> None:
         """Call the present instant t = 0 (after settling), keeping the state."""
         self.steps = 0
+        self._grounded_at = -1
         self.data.time = 0.0
         self.imu.clear()
 
@@ -228,10 +239,9 @@ class World:
         """Servo ``i``'s shaft position [ticks] and speed [ticks/s]: element ``i`` of
         :meth:`positions` and :meth:`speeds`, computed alone (the same arithmetic)."""
         # (item(): the element as a Python float, without a numpy scalar; _q: the live view
-        # of the servos' qpos, _zero: rm.tick_zero)
-        position = (self._zero.item(i)
-                    + self.rm.tick_sign.item(i) * self._q.item(i) / self.rm.tick_rad.item(i))
-        return position, self._qd.item(i) * self._scale.item(i)
+        # of the servos' qpos; the constants: rm.tick_zero, tick_sign, tick_rad and _scale)
+        zero, sign, rad, scale = self._servo_constants[i]
+        return zero + sign * self._q.item(i) / rad, self._qd.item(i) * scale
 
     def speeds(self) -> F64:
         """Servo shaft speeds [ticks/s], + toward larger ticks."""
@@ -280,21 +290,25 @@ class World:
         leg (its shin, a servo case) touches the ground."""
         i = self._leg_index[leg]
         foot = self.rm.foot_geoms[i]
-        x, y, z = self.data.geom_xpos[foot].tolist()
+        x, y, z = self._geom_xpos[foot].tolist()
         gap = z - self._foot_radius[i] - self.terrain.height_at(x, y)
-        parts = self._leg_geoms[i]
+        grounded = self._grounded()
+        return foot in grounded, gap, not self._leg_geoms[i].isdisjoint(grounded)
+
+    def _grounded(self) -> frozenset[int]:
+        """The robot geoms in contact with a ground geom (MuJoCo's contacts), found once per
+        physics step: every leg's :meth:`foot_truth` of a tick asks."""
+        if self._grounded_at == self.steps:
+            return self._grounded_geoms
         robot = self._robot_flags
-        touching = other = False
+        grounded = set()
         for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
             r1 = robot[g1]
-            if r1 == robot[g2]:
-                continue
-            g = g1 if r1 else g2
-            if g == foot:
-                touching = True
-            elif g in parts:
-                other = True
-        return touching, gap, other
+            if r1 != robot[g2]:
+                grounded.add(g1 if r1 else g2)
+        self._grounded_geoms = frozen = frozenset(grounded)
+        self._grounded_at = self.steps
+        return frozen
 
     def foot_distance(self, leg: str, within: float = FOOT_DISTANCE_MAX) -> float:
         """Smallest distance from ``leg``'s foot sphere to any ground surface [m] — a block's
