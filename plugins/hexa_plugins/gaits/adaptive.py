@@ -39,6 +39,10 @@ Parameters (``gait.params``):
 - ``settle_s`` / ``settle_ticks``: before a swing-down, wait up to ``settle_s`` (default 0.15)
   until the read joints are within ``settle_ticks`` (default 6) of their set points, so the
   swing-down starts from rest (a servo still travelling to the top would read as a strike);
+- ``settle_rest_s``: the rest a servo needs at a set point (default 0.008); at a t_con at least
+  this long the wait also ends on a read joint that will be within ``settle_ticks`` by the next
+  tick (:meth:`AdaptiveGait.settle`), and a struck leg's unread joints are held at the step the
+  strike's reading answered (:meth:`AdaptiveGait.read_under`);
 - ``monitor_reads``: stance servos read per tick while no leg swings down, for the overload
   watch (default 3; 0 turns the watch off);
 - ``detector``: options of the contact detector (:mod:`hexa_plugins.detectors`).
