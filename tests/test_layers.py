@@ -35,7 +35,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("twin", ("hexa.sim",)),
     ("telemetry", ("hexa.telemetry",)),
     ("control", ("hexa.runtime.control_loop", "hexa.runtime.joints", "hexa.runtime.odometry",
-                 "hexa.runtime.realtime", "hexa.runtime.backend")),
+                 "hexa.runtime.realtime", "hexa.runtime.backend", "hexa.runtime.tick_slack")),
     ("gaits", ("hexa.gaits",)),
     ("robot", ("hexa.runtime", "hexa")),  # "hexa": the package's own __init__ (the library API)
     ("plugins", ("hexa_plugins",)),
