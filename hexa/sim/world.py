@@ -75,6 +75,8 @@ class World:
         self._qd = self.data.qvel[self.rm.dof]
         self._scale = self.rm.tick_sign * self.rm.ticks_per_rad
         self._pos = self.rm.tick_zero.copy()
+        self._speeds = np.zeros(len(self.rm.servo_ids))
+        """Servo speeds [ticks/s] for the bank's heating, in place."""
         self._zero = self.rm.tick_zero
         self._ctrl = self.data.ctrl
         self._servo_constants = list(zip(self._zero.tolist(), self.rm.tick_sign.tolist(),
@@ -227,7 +229,8 @@ class World:
             )
             self.steps = steps
             if steps % HEAT_EVERY == 0:
-                bank.heat(self.speeds(), HEAT_EVERY * self.dt)
+                bank.heat(np.multiply(self._qd, self._scale, out=self._speeds),
+                          HEAT_EVERY * self.dt)  # (speeds(), into a buffer)
 
     # -- measurements -----------------------------------------------------------------------
 
@@ -301,14 +304,12 @@ class World:
         if self._grounded_at == self.steps:
             return self._grounded_geoms
         robot = self._robot_flags
-        grounded = set()
-        for g1, g2 in self.data.contact.geom.tolist():  # (geom1, geom2) of each contact
-            r1 = robot[g1]
-            if r1 != robot[g2]:
-                grounded.add(g1 if r1 else g2)
-        self._grounded_geoms = frozen = frozenset(grounded)
+        grounded = frozenset([g1 if robot[g1] else g2  # (geom1, geom2) of each contact
+                              for g1, g2 in self.data.contact.geom.tolist()
+                              if robot[g1] != robot[g2]])
+        self._grounded_geoms = grounded
         self._grounded_at = self.steps
-        return frozen
+        return grounded
 
     def foot_distance(self, leg: str, within: float = FOOT_DISTANCE_MAX) -> float:
         """Smallest distance from ``leg``'s foot sphere to any ground surface [m] — a block's
