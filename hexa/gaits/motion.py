@@ -4,12 +4,17 @@ Each motion commands one set of set points per control tick and waits for the ti
 runs exactly as fast as the control loop and stops cleanly when cancelled. The target is
 checked before the first step: an unreachable one raises
 :class:`~hexa.errors.KinematicsError` naming the leg, and nothing has moved.
+
+A motion lasts its duration in whole ticks (:func:`motion_ticks`), and a :func:`smooth` one at
+least :data:`SMOOTH_MIN_TICKS`: sampled at one or two ticks the smoothstep is a jump of the
+whole or half the way, and the servos arrive at full speed (at t_con 48 ms a 0.1 s body shift
+would move the trunk 2 cm a tick and end in a jump the stance feet slip under).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from hexa.kinematics import BodyPose, Vec3
@@ -28,6 +33,18 @@ def linear(u: float) -> float:
 def smooth(u: float) -> float:
     """Smoothstep: zero velocity at both ends (no jerk into the trunk at start and stop)."""
     return u * u * (3.0 - 2.0 * u)
+
+
+SMOOTH_MIN_TICKS = 3
+"""Fewest ticks a :func:`smooth` motion takes: its first and last steps are then at most 26 %
+of the way (at two ticks, half)."""
+
+
+def motion_ticks(duration_s: float, t_con_s: float, profile: Profile = smooth) -> int:
+    """Ticks a motion of ``duration_s`` with ``profile`` takes at t_con: its duration rounded to
+    whole ticks (at least one), and at least :data:`SMOOTH_MIN_TICKS` when smooth."""
+    n = max(1, round(duration_s / t_con_s))
+    return max(n, SMOOTH_MIN_TICKS) if profile is smooth else n
 
 
 def lerp(a: Vec3, b: Vec3, u: float) -> Vec3:
@@ -53,13 +70,19 @@ async def move_feet(
     duration_s: float,
     *,
     profile: Profile = smooth,
-) -> None:
+    read: Sequence[int] = (),
+    read_ticks: int = 0,
+) -> list[Mapping[int, int]]:
     """Move the feet of ``targets``' legs in straight lines (odometry frame) to their targets,
-    the trunk held still. ``owner`` must hold those legs' joints."""
+    the trunk held still. ``owner`` must hold those legs' joints. The servos ``read`` are read
+    in the motion's last ``read_ticks`` ticks; returns those ticks' positions, oldest first."""
     body = ctx.odometry.body
     ctx.kinematics.set_points(targets, body)  # reachable, or raise before moving
     starts = {leg: ctx.odometry.foot(leg) for leg in targets}
-    n = ctx.steps(duration_s)
+    n = motion_ticks(duration_s, ctx.t_con, profile)
+    read = tuple(read)
+    first_read = n - read_ticks + 1 if read else n + 1
+    positions: list[Mapping[int, int]] = []
     if len(targets) != 1:
         for k in range(1, n + 1):
             u = profile(k / n)
@@ -67,8 +90,11 @@ async def move_feet(
             ctx.joints.command(owner, ctx.kinematics.set_points(feet, body))
             for leg, p in feet.items():
                 ctx.odometry.set_foot(leg, p)
-            await ctx.tick()
-        return
+            if k >= first_read:
+                positions.append((await ctx.tick(read)).positions)
+            else:
+                await ctx.tick()
+        return positions
     # A swing: one foot. The same arithmetic (lerp, the trunk-frame foot of
     # BodyKinematics.set_points, the leg's set points) without the per-tick dicts.
     ((leg, target),) = targets.items()
@@ -88,7 +114,11 @@ async def move_feet(
              r02 * d0 + r12 * d1 + r22 * d2)
         ))
         odometry.set_foot(leg, foot)
-        await ctx.tick()
+        if k >= first_read:
+            positions.append((await ctx.tick(read)).positions)
+        else:
+            await ctx.tick()
+    return positions
 
 
 async def move_body(
@@ -104,7 +134,7 @@ async def move_body(
     feet = dict(ctx.odometry.feet)
     ctx.kinematics.set_points(feet, target)  # reachable, or raise before moving
     a = ctx.odometry.body
-    n = ctx.steps(duration_s)
+    n = motion_ticks(duration_s, ctx.t_con, profile)
     kinematics, joints, odometry = ctx.kinematics, ctx.joints, ctx.odometry
     # lerp_pose's differences, taken once (the same values at every step)
     dx, dy, dz = target.x - a.x, target.y - a.y, target.z - a.z
@@ -132,7 +162,7 @@ async def move_joints(
     profile: Profile = smooth,
 ) -> None:
     """Interpolate servos from ``start`` to ``targets`` in joint space (ticks)."""
-    n = ctx.steps(duration_s)
+    n = motion_ticks(duration_s, ctx.t_con, profile)
     for k in range(1, n + 1):
         u = profile(k / n)
         ctx.joints.command(
