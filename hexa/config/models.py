@@ -108,7 +108,8 @@ class RealtimeConfig(_Section):
     tick_spin_us: int = Field(
         0, ge=0, le=1000,
         description="the tick sleeps until this long before its deadline, then spins (no "
-        "late wake-up; that much of a core busy each tick) [µs]",
+        "late wake-up; that much of a core busy each tick: on a two-core machine under "
+        "SCHED_FIFO it measured worse, docs/performance.md) [µs]",
     )
 
 
