@@ -24,7 +24,7 @@ from hexa.transports.registry import (
     open_transport,
     split_spec,
 )
-from hexa.transports.serial import SerialTransport, SerialTransportFactory
+from hexa.transports.serial import TIMER_REARM_WITHIN_S, SerialTransport, SerialTransportFactory
 from hexa.transports.serial_asyncio import PyserialAsyncioTransport
 
 
@@ -152,6 +152,37 @@ async def test_a_read_ends_at_its_own_deadline_whatever_came_before(
         t2 = loop.time()
         assert await transport.read(t2 + 0.01) == b""  # before the timer armed for 5 s
         assert t2 + 0.01 <= loop.time() < t2 + 4.0
+
+
+async def test_a_deadline_timer_about_to_fire_early_moves_to_the_new_deadline(
+    pty: Pty, serial_cls: type[SerialTransport]
+) -> None:
+    # left armed at an earlier read's deadline, a timer due within TIMER_REARM_WITHIN_S
+    # would make the loop wait out its last sub-millisecond precisely only to arm it again
+    master = pty.master
+    async with serial_cls(pty.path) as transport:
+        loop = asyncio.get_running_loop()
+        os.write(master, b"a")
+        first = loop.time() + 0.004
+        assert await transport.read(first) == b"a"
+        while loop.time() < first - TIMER_REARM_WITHIN_S / 2:  # inside the re-arm window
+            await asyncio.sleep(0.0002)
+        os.write(master, b"b")
+        later = loop.time() + 0.02
+        waiter = transport.read_waiter(later)
+        assert transport._timer is not None and transport._timer.when() == later
+        if waiter is not None:
+            await waiter
+        assert transport.take() == b"b"
+        os.write(master, b"c")
+        assert await transport.read(loop.time() + 0.05) == b"c"
+        kept = transport._timer
+        os.write(master, b"d")
+        waiter = transport.read_waiter(loop.time() + 0.06)  # far from due: the timer stays
+        assert transport._timer is kept
+        if waiter is not None:
+            await waiter
+        assert transport.take() == b"d"
 
 
 async def test_vanished_port_fails_the_pending_read(

@@ -33,6 +33,11 @@ except ImportError:  # pragma: no cover - not POSIX
 _FLUSH_ERRORS = (OSError, serial.SerialException, _TermiosError)
 _READ_CHUNK = 4096
 _EMPTY_READS_LOST = 8
+TIMER_REARM_WITHIN_S = 0.0015
+"""A read's deadline timer due sooner than this, but before the new waiter's deadline, is moved
+to that deadline at once: left, the event loop would wait out its last sub-millisecond in a
+precise (costlier) wait only for the timer to arm itself again. Above the realtime loop's
+1 ms (:data:`hexa.runtime.realtime.EPOLL_WAIT_FROM_S`) plus a reply's time."""
 """Consecutive readable-but-empty reads after which the port is taken as gone."""
 _OPTIONS = frozenset({"echo", "low_latency", "rs485", "rts", "dtr", "exclusive", "latency_s"})
 
@@ -322,7 +327,8 @@ class SerialTransport(Transport):
         """See :meth:`Transport.read_waiter`. The deadline rides on one timer the transport
         keeps armed: a waiter whose deadline is no earlier than the timer's keeps it (when it
         fires early, it is armed again for the waiter's own deadline), so a reply that comes
-        in time costs no timer of its own."""
+        in time costs no timer of its own; a timer due within :data:`TIMER_REARM_WITHIN_S`
+        is moved to the new deadline instead."""
         receiver = self._receiver
         if receiver is None or (receiver.lost and not receiver.buffer):
             self._live()
@@ -331,11 +337,14 @@ class SerialTransport(Transport):
             return None
         loop = self._loop
         assert loop is not None
-        if loop.time() >= deadline:
+        now = loop.time()
+        if now >= deadline:
             return None
         waiter = receiver.waiter = loop.create_future()
         self._deadline = deadline
-        if self._timer is None or self._timer_at > deadline:
+        timer_at = self._timer_at
+        if (self._timer is None or timer_at > deadline
+                or (timer_at < deadline and timer_at - now < TIMER_REARM_WITHIN_S)):
             if self._timer is not None:
                 self._timer.cancel()
             self._timer_at = deadline
