@@ -53,18 +53,24 @@ async def move_feet(
     duration_s: float,
     *,
     profile: Profile = smooth,
+    checked: bool = True,
 ) -> None:
-    """Move the feet of ``targets``' legs in straight lines (odometry frame) to their targets,
-    the trunk held still. ``owner`` must hold those legs' joints."""
+    """Move the feet of ``targets``' legs in straight lines (odometry frame) to their targets.
+    ``owner`` must hold those legs' joints. Each step's set points are taken with the trunk
+    pose of that moment, so a trunk carried on meanwhile (by another owner's joints) leaves the
+    feet on their paths; with ``checked`` the targets must be in reach of the trunk as it
+    stands (else KinematicsError before moving) — a caller that checked the path along a
+    moving trunk passes False."""
     body = ctx.odometry.body
-    ctx.kinematics.set_points(targets, body)  # reachable, or raise before moving
+    if checked:
+        ctx.kinematics.set_points(targets, body)  # reachable, or raise before moving
     starts = {leg: ctx.odometry.foot(leg) for leg in targets}
     n = ctx.steps(duration_s)
     if len(targets) != 1:
         for k in range(1, n + 1):
             u = profile(k / n)
             feet = {leg: lerp(starts[leg], p, u) for leg, p in targets.items()}
-            ctx.joints.command(owner, ctx.kinematics.set_points(feet, body))
+            ctx.joints.command(owner, ctx.kinematics.set_points(feet, ctx.odometry.body))
             for leg, p in feet.items():
                 ctx.odometry.set_foot(leg, p)
             await ctx.tick()
@@ -81,6 +87,10 @@ async def move_feet(
     for k in range(1, n + 1):
         u = profile(k / n)
         foot = (ax + dx * u, ay + dy * u, az + dz * u)
+        if odometry.body is not body:  # the trunk carried meanwhile: the foot keeps its path
+            body = odometry.body
+            (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = body.rotation()
+            bx, by, bz = body.x, body.y, body.z
         d0, d1, d2 = foot[0] - bx, foot[1] - by, foot[2] - bz
         joints.command_leg(owner, leg, kin.set_points(
             (r00 * d0 + r10 * d1 + r20 * d2,

@@ -30,6 +30,9 @@ Parameters (``gait.params``):
   back up and over the foothold the leg lifted from and searches down onto it (default false;
   :meth:`AdaptiveGait.search_back`), so a foot over a hole deeper than it reaches, or held off
   the ground by a block's side, still ends on ground it struck;
+- ``carry``: share of the step's nominal trunk travel made over the stance legs while the
+  group swings forward (default 0; :mod:`.adaptive_carry`): the feet come down closer under
+  their mounts, the front legs' shins more upright;
 - ``relift_m``: the next swing of a leg whose swing-down reached the bottom of its reach lifts
   this much higher (default 0): what held it up was most often the side of a block higher
   than the lift;
@@ -61,10 +64,11 @@ from hexa.events import FootStrike, NoGround, PhaseChange
 from hexa.gaits import Gait, LegOrder, SwingDown, SwingDownStep, SwingOutcome
 from hexa.gaits.contracts import SwingEnd
 from hexa.gaits.feasibility import check_t_con
-from hexa.gaits.motion import move_feet
+from hexa.gaits.motion import lerp, lerp_pose, move_feet
 from hexa.gaits.phases import tripods
-from hexa.kinematics import Vec3
+from hexa.kinematics import BodyPose, Vec3
 from hexa.protocol.codec import BUILTIN, PROTOCOL1
+from hexa_plugins.gaits.adaptive_carry import carried_poses, carry, stance_reachable
 from hexa_plugins.gaits.adaptive_odometry import Transform, sag_correction
 from hexa_plugins.gaits.adaptive_safety import OverloadWatch, StallWatch
 from hexa_plugins.gaits.definitions import DEFINITIONS, SWAYS
@@ -89,7 +93,7 @@ class AdaptiveGait(Gait):
     accepted_params = frozenset({
         "order", "reads", "press_ticks", "search_depth_m", "reach_depth_m", "stall_cycles",
         "stall_fraction", "monitor_reads", "detector", "settle_s", "settle_ticks", "dynamic",
-        "body_sway", "probe_m", "search_again", "relift_m",
+        "body_sway", "probe_m", "search_again", "relift_m", "carry",
     })
 
     def __init__(self, *, robot: RobotDescription, gait: Any, params: Any = None) -> None:
@@ -118,6 +122,12 @@ class AdaptiveGait(Gait):
         self.monitor_reads = int(_number(p, "monitor_reads", 3, low=0, high=18))
         self.probe_m = _number(p, "probe_m", 0.0, low=0.0, high=LIMIT_MARGIN_M)
         self.relift_m = _number(p, "relift_m", 0.0, low=0.0, high=0.1)
+        self.carry = _number(p, "carry", 0.0, low=0.0, high=1.0)
+        self._carried: dict[str, Transform | None] = {}
+        self._carried_lift: dict[str, float] = {}
+        """The lift of each leg of the group being carried over, planned against the carried
+        trunk (:meth:`carried_pose`)."""
+        """Legs of the group being carried over: the stance sag measured before the carry."""
         self._last: dict[str, SwingDownStep] = {}
         self._down: set[str] = set()
         self._relift: set[str] = set()
@@ -202,6 +212,58 @@ class AdaptiveGait(Gait):
         """A stalled walk (no progress over the last cycles) raises SafeStop."""
         self.stall.check(ctx, self)
 
+    async def swing_group(self, ctx: GaitContext, group: Sequence[str]) -> list[SwingOutcome]:
+        """The framework's group swing, the trunk carried on over the stance legs meanwhile
+        when ``carry`` is set and the legs' reach allows it (:mod:`.adaptive_carry`)."""
+        stance = [leg for leg in ctx.odometry.legs if leg not in group]
+        target = self.carried_pose(ctx, group, stance) if self.carry else None
+        if target is None:
+            return await super().swing_group(ctx, group)
+        since = ctx.now()
+
+        def measure_sag() -> None:  # read during the swing-up, with the trunk still
+            sag = sag_correction(ctx, stance, since)
+            self._carried.update(dict.fromkeys(group, sag))
+
+        gait = self.gait
+        task = asyncio.get_running_loop().create_task(
+            carry(ctx, stance, target, gait.swing_up_s, gait.swing_forward_s, measure_sag),
+            name="adaptive:carry",
+        )
+        try:
+            return await super().swing_group(ctx, group)
+        finally:
+            task.cancel()
+            await asyncio.wait({task})
+            for leg in group:
+                self._carried.pop(leg, None)
+                self._carried_lift.pop(leg, None)
+
+    def carried_pose(
+        self, ctx: GaitContext, group: Sequence[str], stance: Sequence[str]
+    ) -> BodyPose | None:
+        """Where ``carry`` takes the trunk during this step's swing-forward (the walking frame's
+        travel over ``carry`` of a step, along the step's motion), or None when no share of it
+        keeps every foot in reach (:mod:`.adaptive_carry`). The swinging legs' lifts are
+        planned against the carried trunk (:meth:`swing_top`) and kept for their swings."""
+        body = ctx.odometry.body
+        frame = ctx.command.frame(body)
+        ahead = self.advanced_pose(frame, self.carry / len(self.order), ctx.command.step_motion)
+        for pose in carried_poses(body, (ahead.x - frame.x, ahead.y - frame.y)):
+            if not stance_reachable(ctx, stance, body, pose):
+                continue
+            lifts = {}
+            try:
+                for leg in group:
+                    start = self.commanded_foot(ctx, leg)
+                    foothold = self.reachable_foothold(ctx, leg, start, stance)
+                    lifts[leg] = self.swing_top(ctx, leg, start, foothold, pose)
+            except KinematicsError:
+                continue
+            self._carried_lift = lifts
+            return pose
+        return None
+
     # -- the swing ----------------------------------------------------------------------------
 
     async def swing(
@@ -215,7 +277,9 @@ class AdaptiveGait(Gait):
             stance_legs = [name for name in ctx.odometry.legs if name != leg]
         start = self.commanded_foot(ctx, leg)
         foothold = self.reachable_foothold(ctx, leg, start, stance_legs)
-        lift = self.swing_top(ctx, leg, start, foothold)
+        carried = leg in self._carried_lift
+        lift = (self._carried_lift.pop(leg) if carried
+                else self.swing_top(ctx, leg, start, foothold))
         gait = self.gait
         with ctx.joints.owned(owner, ctx.joints.leg_ids(leg)):
             ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_up"))
@@ -223,17 +287,22 @@ class AdaptiveGait(Gait):
             ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_forward"))
             since = ctx.now()
             top = (foothold[0], foothold[1], lift)
-            await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s)
+            await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s, checked=not carried)
             self._down.add(leg)
             try:
                 await self.settle(ctx, leg)
-                sag = self._sag[leg] = sag_correction(ctx, stance_legs, since)
+                if leg in self._carried:  # the sag read before the trunk moved on
+                    sag = self._sag[leg] = self._carried[leg]
+                else:
+                    sag = self._sag[leg] = sag_correction(ctx, stance_legs, since)
                 ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_down"))
                 outcome = await self.swing_down(ctx, leg, owner, top, foothold)
                 if outcome.end == "bottom":
                     self._relift.add(leg)
                     if self.search_again:
-                        outcome = await self.search_back(ctx, leg, owner, start, top, sag)
+                        again = await self.search_back(ctx, leg, owner, start, top, foothold,
+                                                       sag)
+                        outcome = outcome if again is None else again
                 else:
                     self._relift.discard(leg)
             finally:
@@ -246,20 +315,48 @@ class AdaptiveGait(Gait):
 
     async def search_back(
         self, ctx: GaitContext, leg: str, owner: str, start: Vec3, top: Vec3,
-        sag: Transform | None,
-    ) -> SwingOutcome:
+        foothold: Vec3, sag: Transform | None,
+    ) -> SwingOutcome | None:
         """The swing-down's second search, after its first reached the bottom of its reach
         without a strike (the foothold over a hole deeper than the leg reaches, or the foot
         held off the ground by a block's side): back up to ``top``, back over the foothold the
         leg lifted from (``start``: ground the foot stood on, under the same trunk pose) and
         down onto it, with the stance sag measured before the first search (``sag``). Still
-        the same swing-down (no phase change): it ends on a strike, or at the bottom again."""
-        back = (start[0], start[1], top[2])
+        the same swing-down (no phase change): it ends on a strike, or at the bottom again; None
+        when no second search is within reach (:meth:`search_point`)."""
+        found = self.search_point(ctx, leg, start, top, foothold)
+        if found is None:
+            return None
+        ground, back = found
         await move_feet(ctx, owner, {leg: top}, self.gait.swing_up_s)
         await move_feet(ctx, owner, {leg: back}, self.gait.swing_forward_s)
         await self.settle(ctx, leg)
         self._sag[leg] = sag
-        return await self.swing_down(ctx, leg, owner, back, start)
+        return await self.swing_down(ctx, leg, owner, back, ground)
+
+    def search_point(
+        self, ctx: GaitContext, leg: str, start: Vec3, top: Vec3, foothold: Vec3
+    ) -> tuple[Vec3, Vec3] | None:
+        """Where the second search goes down, and the top it starts from: over ``start`` at
+        the height of ``top``, lower in 5 mm steps where that is out of reach, or half-way
+        back towards ``foothold`` (a trunk carried on since the leg lifted has left the old
+        foothold further behind); None when none of them is within reach."""
+        for u in (0.0, 0.5):
+            x = start[0] + (top[0] - start[0]) * u
+            y = start[1] + (top[1] - start[1]) * u
+            ground = (x, y, start[2] + (foothold[2] - start[2]) * u)
+            z = top[2]
+            while z > ground[2] + DEPTH_STEP_M / 2:
+                back = (x, y, z)
+                try:
+                    for v in SWING_PATH_CHECKS:
+                        self._ticks(ctx, leg, lerp(top, back, v))
+                    self.lowest_reach(ctx, leg, ground)
+                except KinematicsError:
+                    z -= DEPTH_STEP_M
+                    continue
+                return ground, back
+        return None
 
     async def settle(self, ctx: GaitContext, leg: str) -> int:
         """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
@@ -311,21 +408,30 @@ class AdaptiveGait(Gait):
             return p
         return planned
 
-    def swing_top(self, ctx: GaitContext, leg: str, start: Vec3, foothold: Vec3) -> float:
+    def swing_top(
+        self, ctx: GaitContext, leg: str, start: Vec3, foothold: Vec3,
+        carried: BodyPose | None = None,
+    ) -> float:
         """Height of the swing's top: ``swing_height_m`` above the higher of the two
         footholds (``relift_m`` more after a swing-down of the leg that reached the bottom of
         its reach: a foot held up by a block's side lifts higher over it), lowered in 5 mm
         steps until reachable over both and along the straight swing-forward between them (a
-        long stride can take a lifted foot past a joint limit half-way)."""
+        long stride can take a lifted foot past a joint limit half-way) — relative to the
+        trunk as it moves meanwhile when it is ``carried`` there (:mod:`.adaptive_carry`)."""
         base = max(start[2], foothold[2])
         lift = self.gait.swing_height_m + (self.relift_m if leg in self._relift else 0.0)
+        body = ctx.odometry.body
         while True:
             z = base + lift
             try:
                 for u in SWING_PATH_CHECKS:
                     x = start[0] + (foothold[0] - start[0]) * u
                     y = start[1] + (foothold[1] - start[1]) * u
-                    self._ticks(ctx, leg, (x, y, z))
+                    if carried is None:
+                        self._ticks(ctx, leg, (x, y, z))
+                    else:
+                        ctx.kinematics.set_points({leg: (x, y, z)},
+                                                  lerp_pose(body, carried, u))
             except KinematicsError:
                 if lift <= DEPTH_STEP_M:
                     raise
