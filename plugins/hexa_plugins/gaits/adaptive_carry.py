@@ -18,11 +18,11 @@ stays within reach along it and every swinging foot's path does relative to the 
 (the gait checks the swing-forward against the carried trunk, so a front foot stretched ahead
 at lift-off may still lift its full height); else half of it; else none.
 
-Measured on ``config/sim-rough.yaml`` with ``carry: 1`` (terrain seeds 0–19): faster
-(39–48 s where the walk crosses), straighter (|lateral| ≤ 5.2 cm) and with a quarter of the
-false strikes, but 5 of 20 traversals stall where a front foot meets the face of a block
-higher than its lift (pressed against the face, it lifts only ~2 cm the next time) against
-1 of 20 without it; so no shipped config carries the trunk.
+Measured on ``config/sim-rough.yaml`` with ``carry: 1`` (terrain seeds 0–19): where it crosses,
+21 % faster than without (seeds 0–9) with a third of the false strikes (front tibiae 27° from
+the vertical at the strikes against 38°), but 4 of 20 traversals stall where a front foot
+meets the face of a block higher than its lift (the robot then steps in place), against 1 of
+20 without it; so no shipped config carries the trunk.
 """
 
 from __future__ import annotations
