@@ -42,6 +42,10 @@ Parameters (``gait.params``):
 - ``settle_s`` / ``settle_ticks``: before a swing-down, wait up to ``settle_s`` (default 0.15)
   until the read joints are within ``settle_ticks`` (default 6) of their set points, so the
   swing-down starts from rest (a servo still travelling to the top would read as a strike);
+- ``lift_s``: after the swing-up, wait up to this long (default 0) until the read joints are
+  within ``settle_ticks`` of their set points before the swing-forward: a foot lifted next
+  to a block's face clears it before it moves towards it (:meth:`AdaptiveGait.lifted`); a
+  carried group starts its swing-forward, and the trunk its carry, once every leg is lifted;
 - ``monitor_reads``: stance servos read per tick while no leg swings down, for the overload
   watch (default 3; 0 turns the watch off);
 - ``detector``: options of the contact detector (:mod:`hexa_plugins.detectors`).
@@ -93,7 +97,7 @@ class AdaptiveGait(Gait):
     accepted_params = frozenset({
         "order", "reads", "press_ticks", "search_depth_m", "reach_depth_m", "stall_cycles",
         "stall_fraction", "monitor_reads", "detector", "settle_s", "settle_ticks", "dynamic",
-        "body_sway", "probe_m", "search_again", "relift_m", "carry",
+        "body_sway", "probe_m", "search_again", "relift_m", "carry", "lift_s",
     })
 
     def __init__(self, *, robot: RobotDescription, gait: Any, params: Any = None) -> None:
@@ -123,6 +127,9 @@ class AdaptiveGait(Gait):
         self.probe_m = _number(p, "probe_m", 0.0, low=0.0, high=LIMIT_MARGIN_M)
         self.relift_m = _number(p, "relift_m", 0.0, low=0.0, high=0.1)
         self.carry = _number(p, "carry", 0.0, low=0.0, high=1.0)
+        self.lift_s = _number(p, "lift_s", 0.0, low=0.0, high=5.0)
+        self._gate: tuple[asyncio.Event, set[str]] | None = None
+        """The carried group's swing-forward gate: set once every leg in the set is lifted."""
         self._carried: dict[str, Transform | None] = {}
         self._carried_lift: dict[str, float] = {}
         """The lift of each leg of the group being carried over, planned against the carried
@@ -225,14 +232,16 @@ class AdaptiveGait(Gait):
             sag = sag_correction(ctx, stance, since)
             self._carried.update(dict.fromkeys(group, sag))
 
-        gait = self.gait
+        gate = asyncio.Event()
+        self._gate = (gate, set(group))
         task = asyncio.get_running_loop().create_task(
-            carry(ctx, stance, target, gait.swing_up_s, gait.swing_forward_s, measure_sag),
+            carry(ctx, stance, target, gate, self.gait.swing_forward_s, measure_sag),
             name="adaptive:carry",
         )
         try:
             return await super().swing_group(ctx, group)
         finally:
+            self._gate = None
             task.cancel()
             await asyncio.wait({task})
             for leg in group:
@@ -284,6 +293,7 @@ class AdaptiveGait(Gait):
         with ctx.joints.owned(owner, ctx.joints.leg_ids(leg)):
             ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_up"))
             await move_feet(ctx, owner, {leg: (start[0], start[1], lift)}, gait.swing_up_s)
+            await self.lifted(ctx, leg)
             ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_forward"))
             since = ctx.now()
             top = (foothold[0], foothold[1], lift)
@@ -358,14 +368,31 @@ class AdaptiveGait(Gait):
                 return ground, back
         return None
 
-    async def settle(self, ctx: GaitContext, leg: str) -> int:
+    async def lifted(self, ctx: GaitContext, leg: str) -> None:
+        """After the swing-up: wait (:meth:`settle`, at most ``lift_s``) until the leg's read
+        joints are at their set points, the foot at the top of its swing, before it moves
+        forward — the servos lag their set points, and a foot moving on while still rising
+        meets the face of a block it would clear. In a carried group the leg then waits for
+        the group's other legs (the carry starts when the last is lifted)."""
+        if self.lift_s > 0:
+            await self.settle(ctx, leg, self.lift_s)
+        gate = self._gate
+        if gate is not None and leg in gate[1]:
+            gate[1].discard(leg)
+            if not gate[1]:
+                gate[0].set()
+            await gate[0].wait()
+
+    async def settle(self, ctx: GaitContext, leg: str, most_s: float | None = None) -> int:
         """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
-        set point (at most ``settle_s``): a swing-down must start from rest at its θ_init, or
-        the servo's remaining travel reads as a strike. Returns the ticks waited."""
+        set point (at most ``settle_s``, or ``most_s``): a swing-down must start from rest at
+        its θ_init, or the servo's remaining travel reads as a strike. Returns the ticks
+        waited."""
         ids = ctx.joints.leg_ids(leg)
         names = ctx.kinematics.leg(leg).joints
         read = [ids[names.index(j)] for j in self.reads or ("femur",) if j in names]
-        for n in range(max(0, ctx.steps(self.settle_s)) if self.settle_s > 0 else 0):
+        most = self.settle_s if most_s is None else most_s
+        for n in range(max(0, ctx.steps(most)) if most > 0 else 0):
             tick = await ctx.tick(read=read)
             far = [
                 sid for sid in read

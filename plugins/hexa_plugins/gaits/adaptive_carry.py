@@ -27,6 +27,7 @@ meets the face of a block higher than its lift (the robot then steps in place), 
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING
@@ -67,14 +68,13 @@ def stance_reachable(
 
 
 async def carry(
-    ctx: GaitContext, stance: Sequence[str], target: BodyPose, after_s: float,
+    ctx: GaitContext, stance: Sequence[str], target: BodyPose, lifted: asyncio.Event,
     duration_s: float, before: Callable[[], None] | None = None,
 ) -> None:
-    """Wait ``after_s`` (the swing-up), call ``before``, then move the trunk to ``target`` over
-    ``duration_s`` (the swing-forward) with the ``stance`` feet held where they are; the
-    swinging legs' joints stay theirs."""
-    for _ in range(ctx.steps(after_s)):
-        await ctx.tick()
+    """Wait until the swinging legs are ``lifted`` (their swing-forward starts), call
+    ``before``, then move the trunk to ``target`` over ``duration_s`` (the swing-forward) with
+    the ``stance`` feet held where they are; the swinging legs' joints stay theirs."""
+    await lifted.wait()
     if before is not None:
         before()
     ids = [sid for leg in stance for sid in ctx.joints.leg_ids(leg)]
