@@ -42,6 +42,10 @@ Parameters (``gait.params``):
 - ``settle_s`` / ``settle_ticks``: before a swing-down, wait up to ``settle_s`` (default 0.15)
   until the read joints are within ``settle_ticks`` (default 6) of their set points, so the
   swing-down starts from rest (a servo still travelling to the top would read as a strike);
+- ``settle_rest_s``: the rest a servo needs at a set point (default 0.008); at a t_con at least
+  this long the wait also ends on a read joint that will be within ``settle_ticks`` by the next
+  tick (:meth:`AdaptiveGait.settle`), and a struck leg's unread joints are held at the step the
+  strike's reading answered (:meth:`AdaptiveGait.read_under`);
 - ``lift_s``: after the swing-up, wait up to this long (default 0) until the read joints are
   within ``settle_ticks`` of their set points before the swing-forward: a foot lifted next
   to a block's face clears it before it moves towards it (:meth:`AdaptiveGait.lifted`); a
@@ -97,7 +101,7 @@ class AdaptiveGait(Gait):
     accepted_params = frozenset({
         "order", "reads", "press_ticks", "search_depth_m", "reach_depth_m", "stall_cycles",
         "stall_fraction", "monitor_reads", "detector", "settle_s", "settle_ticks", "dynamic",
-        "body_sway", "probe_m", "search_again", "relift_m", "carry", "lift_s",
+        "body_sway", "probe_m", "search_again", "relift_m", "settle_rest_s", "carry", "lift_s",
     })
 
     def __init__(self, *, robot: RobotDescription, gait: Any, params: Any = None) -> None:
@@ -123,6 +127,7 @@ class AdaptiveGait(Gait):
         )
         self.settle_s = _number(p, "settle_s", 0.15, low=0.0, high=5.0)
         self.settle_ticks = _number(p, "settle_ticks", 6.0, low=0.0, high=100.0)
+        self.settle_rest_s = _number(p, "settle_rest_s", 0.008, low=0.0, high=1.0)
         self.monitor_reads = int(_number(p, "monitor_reads", 3, low=0, high=18))
         self.probe_m = _number(p, "probe_m", 0.0, low=0.0, high=LIMIT_MARGIN_M)
         self.relift_m = _number(p, "relift_m", 0.0, low=0.0, high=0.1)
@@ -297,10 +302,14 @@ class AdaptiveGait(Gait):
             ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_forward"))
             since = ctx.now()
             top = (foothold[0], foothold[1], lift)
-            await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s, checked=not carried)
+            ahead = self.settle_ahead(ctx)
+            arriving = await move_feet(ctx, owner, {leg: top}, gait.swing_forward_s,
+                                       checked=not carried,
+                                       read=self.settle_reads(ctx, leg) if ahead else (),
+                                       read_ticks=2)
             self._down.add(leg)
             try:
-                await self.settle(ctx, leg)
+                await self.settle(ctx, leg, arriving)
                 if leg in self._carried:  # the sag read before the trunk moved on
                     sag = self._sag[leg] = self._carried[leg]
                 else:
@@ -375,7 +384,7 @@ class AdaptiveGait(Gait):
         meets the face of a block it would clear. In a carried group the leg then waits for
         the group's other legs (the carry starts when the last is lifted)."""
         if self.lift_s > 0:
-            await self.settle(ctx, leg, self.lift_s)
+            await self.settle(ctx, leg, most_s=self.lift_s)
         gate = self._gate
         if gate is not None and leg in gate[1]:
             gate[1].discard(leg)
@@ -383,25 +392,62 @@ class AdaptiveGait(Gait):
                 gate[0].set()
             await gate[0].wait()
 
-    async def settle(self, ctx: GaitContext, leg: str, most_s: float | None = None) -> int:
-        """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
-        set point (at most ``settle_s``, or ``most_s``): a swing-down must start from rest at
-        its θ_init, or the servo's remaining travel reads as a strike. Returns the ticks
-        waited."""
+    def settle_reads(self, ctx: GaitContext, leg: str) -> list[int]:
+        """The servo ids :meth:`settle` waits on: the leg's read joints (default the femur)."""
         ids = ctx.joints.leg_ids(leg)
         names = ctx.kinematics.leg(leg).joints
-        read = [ids[names.index(j)] for j in self.reads or ("femur",) if j in names]
+        return [ids[names.index(j)] for j in self.reads or ("femur",) if j in names]
+
+    def settle_ahead(self, ctx: GaitContext) -> bool:
+        """Whether :meth:`settle` may end on a read joint's arrival *by the next tick*: when
+        one tick gives it ``settle_rest_s`` of rest before the swing-down's first judged read
+        (at t_con 48 ms, not at 4 ms)."""
+        return ctx.t_con >= self.settle_rest_s
+
+    async def settle(
+        self, ctx: GaitContext, leg: str, arriving: Sequence[Mapping[int, int]] = (),
+        most_s: float | None = None,
+    ) -> int:
+        """Wait, reading the leg's read joints, until each is within ``settle_ticks`` of its
+        set point (at most ``settle_s``, or ``most_s``): a swing-down must start from rest at
+        its θ_init, or the servo's remaining travel reads as a strike. The swing-down's first
+        step is never judged, so its first judged read comes two ticks after the read that
+        ended the wait. When one tick is rest enough (:meth:`settle_ahead`), the wait also ends on a joint that
+        will be there by the next tick: its last two reads (``arriving``, the swing-forward's
+        last two ticks; then the wait's own) close the rest of the gap within one more tick
+        at the rate they close it — the swing-down's unjudged first step then goes out in the
+        tick that would only have confirmed the arrival. Returns the ticks waited."""
+        read = self.settle_reads(ctx, leg)
+        ahead = self.settle_ahead(ctx)
+        seen = list(arriving)[-2:]
+        if seen and self._arrives(ctx, read, seen, ahead=ahead):
+            return 0
         most = self.settle_s if most_s is None else most_s
         for n in range(max(0, ctx.steps(most)) if most > 0 else 0):
             tick = await ctx.tick(read=read)
-            far = [
-                sid for sid in read
-                if sid in tick.positions
-                and abs(tick.positions[sid] - (ctx.joints.set_point(sid) or 0)) > self.settle_ticks
-            ]
-            if not far:
+            seen = [*seen[-1:], tick.positions]
+            if self._arrives(ctx, read, seen, ahead=ahead):
                 return n + 1
         return 0
+
+    def _arrives(self, ctx: GaitContext, read: Sequence[int],
+                 seen: Sequence[Mapping[int, int]], *, ahead: bool) -> bool:
+        """Whether every joint of ``read`` is within ``settle_ticks`` of its set point by the
+        last read of ``seen`` — or, with ``ahead``, will be by the next tick at the rate its
+        last two reads closed the gap."""
+        last = seen[-1]
+        before = seen[-2] if ahead and len(seen) > 1 else {}
+        for sid in read:
+            if sid not in last:
+                continue
+            goal = ctx.joints.set_point(sid) or 0
+            gap = abs(goal - last[sid])
+            if gap <= self.settle_ticks:
+                continue
+            closing = abs(goal - before[sid]) - gap if sid in before else 0.0
+            if closing <= 0 or gap - closing > self.settle_ticks:
+                return False
+        return True
 
     @staticmethod
     def commanded_foot(ctx: GaitContext, leg: str) -> Vec3:
@@ -543,14 +589,27 @@ class AdaptiveGait(Gait):
             return replace(outcome, set_points=hold, foot=foot)
         return outcome
 
+    def read_under(self, step: SwingDownStep) -> tuple[int, ...]:
+        """The set points a strike's reading shows the leg under. A tick reads right after
+        its write, so the reading is the servos' answer to the step before: when a tick gives
+        a servo ``settle_rest_s`` to come to rest there (t_con 48 ms), that step's set points
+        — the leg's unread joints are held there, not one step deeper (at t_des 1 s, 4.5 mm
+        of descent pressing the trunk back until the body shift); at a finer t_con the servos
+        trail several steps and this step's set points stand."""
+        if step.k > 1 and step.swing.t_con >= self.settle_rest_s:
+            return step.swing.set_point(step.k - 1)
+        return step.set_points
+
     def hold_set_points(self, step: SwingDownStep) -> tuple[int, ...]:
         """Set points holding a struck leg: each read joint at its read position plus
-        ``press_ticks`` in the swing-down's direction, the others at their set points."""
+        ``press_ticks`` in the swing-down's direction, the others at the set points the read
+        shows the leg under (:meth:`read_under`)."""
         out = []
+        under = self.read_under(step)
         for index, sid in enumerate(step.swing.servo_ids):
             read = step.positions.get(sid)
             if read is None:
-                out.append(step.set_points[index])
+                out.append(under[index])
                 continue
             delta = step.swing.fin[index] - step.swing.init[index]
             push = math.copysign(self.press_ticks, delta) if delta else 0.0

@@ -33,7 +33,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from hexa.errors import KinematicsError
-from hexa.gaits.motion import lerp_pose, smooth
+from hexa.gaits.motion import lerp_pose, motion_ticks, smooth
 from hexa.kinematics import BodyPose
 
 if TYPE_CHECKING:
@@ -80,7 +80,7 @@ async def carry(
     ids = [sid for leg in stance for sid in ctx.joints.leg_ids(leg)]
     feet = {leg: ctx.odometry.foot(leg) for leg in stance}
     start = ctx.odometry.body
-    n = ctx.steps(duration_s)
+    n = motion_ticks(duration_s, ctx.t_con)
     kinematics, joints, odometry = ctx.kinematics, ctx.joints, ctx.odometry
     with joints.owned(OWNER, ids):
         for k in range(1, n + 1):
