@@ -133,8 +133,9 @@ class AdaptiveGait(Gait):
         self.relift_m = _number(p, "relift_m", 0.0, low=0.0, high=0.1)
         self.carry = _number(p, "carry", 0.0, low=0.0, high=1.0)
         self.lift_s = _number(p, "lift_s", 0.0, low=0.0, high=5.0)
-        self._gate: tuple[asyncio.Event, set[str]] | None = None
-        """The carried group's swing-forward gate: set once every leg in the set is lifted."""
+        self._gate: tuple[asyncio.Event, asyncio.Event, set[str]] | None = None
+        """The carried group's swing-forward gate: the first event set once every leg in the
+        set is lifted, the second once the carry has taken its first step."""
         self._carried: dict[str, Transform | None] = {}
         self._carried_lift: dict[str, float] = {}
         """The lift of each leg of the group being carried over, planned against the carried
@@ -237,10 +238,10 @@ class AdaptiveGait(Gait):
             sag = sag_correction(ctx, stance, since)
             self._carried.update(dict.fromkeys(group, sag))
 
-        gate = asyncio.Event()
-        self._gate = (gate, set(group))
+        gate, moving = asyncio.Event(), asyncio.Event()
+        self._gate = (gate, moving, set(group))
         task = asyncio.get_running_loop().create_task(
-            carry(ctx, stance, target, gate, self.gait.swing_forward_s, measure_sag),
+            carry(ctx, stance, target, gate, moving, self.gait.swing_forward_s, measure_sag),
             name="adaptive:carry",
         )
         try:
@@ -382,15 +383,17 @@ class AdaptiveGait(Gait):
         joints are at their set points, the foot at the top of its swing, before it moves
         forward — the servos lag their set points, and a foot moving on while still rising
         meets the face of a block it would clear. In a carried group the leg then waits for
-        the group's other legs (the carry starts when the last is lifted)."""
+        the group's other legs and for the carry's first step (the carry starts when the last
+        is lifted)."""
         if self.lift_s > 0:
             await self.settle(ctx, leg, most_s=self.lift_s)
         gate = self._gate
-        if gate is not None and leg in gate[1]:
-            gate[1].discard(leg)
-            if not gate[1]:
-                gate[0].set()
-            await gate[0].wait()
+        if gate is not None and leg in gate[2]:
+            lifted, moving, waiting = gate
+            waiting.discard(leg)
+            if not waiting:
+                lifted.set()
+            await moving.wait()
 
     def settle_reads(self, ctx: GaitContext, leg: str) -> list[int]:
         """The servo ids :meth:`settle` waits on: the leg's read joints (default the femur)."""
@@ -412,10 +415,11 @@ class AdaptiveGait(Gait):
         set point (at most ``settle_s``, or ``most_s``): a swing-down must start from rest at
         its θ_init, or the servo's remaining travel reads as a strike. The swing-down's first
         step is never judged, so its first judged read comes two ticks after the read that
-        ended the wait. When one tick is rest enough (:meth:`settle_ahead`), the wait also ends on a joint that
-        will be there by the next tick: its last two reads (``arriving``, the swing-forward's
-        last two ticks; then the wait's own) close the rest of the gap within one more tick
-        at the rate they close it — the swing-down's unjudged first step then goes out in the
+        ended the wait. When one tick is rest enough (:meth:`settle_ahead`), the wait also ends
+        on a joint that will be there by the next tick: its last two reads (``arriving``, the
+        swing-forward's last two ticks; then the wait's own) close the rest of the gap within
+        one more tick at the rate they close it — the swing-down's unjudged first step then
+        goes out in the
         tick that would only have confirmed the arrival. Returns the ticks waited."""
         read = self.settle_reads(ctx, leg)
         ahead = self.settle_ahead(ctx)

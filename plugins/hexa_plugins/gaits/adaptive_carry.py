@@ -69,22 +69,29 @@ def stance_reachable(
 
 async def carry(
     ctx: GaitContext, stance: Sequence[str], target: BodyPose, lifted: asyncio.Event,
-    duration_s: float, before: Callable[[], None] | None = None,
+    moving: asyncio.Event, duration_s: float, before: Callable[[], None] | None = None,
 ) -> None:
-    """Wait until the swinging legs are ``lifted`` (their swing-forward starts), call
-    ``before``, then move the trunk to ``target`` over ``duration_s`` (the swing-forward) with
-    the ``stance`` feet held where they are; the swinging legs' joints stay theirs."""
-    await lifted.wait()
-    if before is not None:
-        before()
-    ids = [sid for leg in stance for sid in ctx.joints.leg_ids(leg)]
-    feet = {leg: ctx.odometry.foot(leg) for leg in stance}
-    start = ctx.odometry.body
-    n = motion_ticks(duration_s, ctx.t_con)
-    kinematics, joints, odometry = ctx.kinematics, ctx.joints, ctx.odometry
-    with joints.owned(OWNER, ids):
-        for k in range(1, n + 1):
-            pose = lerp_pose(start, target, smooth(k / n))
-            joints.command(OWNER, kinematics.set_points(feet, pose))
-            odometry.body = pose
-            await ctx.tick()
+    """Wait until the swinging legs are ``lifted``, call ``before``, then move the trunk to
+    ``target`` over ``duration_s`` (the swing-forward) with the ``stance`` feet held where
+    they are; the swinging legs' joints stay theirs. ``moving`` is set once the first step's
+    trunk pose is in the odometry: the swinging legs wait for it, so that each tick their
+    set points are taken against the trunk pose of that same tick (at t_con 48 ms a
+    swing-forward is 3 ticks, and one tick behind is a third of the carry)."""
+    try:
+        await lifted.wait()
+        if before is not None:
+            before()
+        ids = [sid for leg in stance for sid in ctx.joints.leg_ids(leg)]
+        feet = {leg: ctx.odometry.foot(leg) for leg in stance}
+        start = ctx.odometry.body
+        n = motion_ticks(duration_s, ctx.t_con)
+        kinematics, joints, odometry = ctx.kinematics, ctx.joints, ctx.odometry
+        with joints.owned(OWNER, ids):
+            for k in range(1, n + 1):
+                pose = lerp_pose(start, target, smooth(k / n))
+                joints.command(OWNER, kinematics.set_points(feet, pose))
+                odometry.body = pose
+                moving.set()
+                await ctx.tick()
+    finally:
+        moving.set()
