@@ -33,10 +33,6 @@ gait:
     search_again: true       # no strike down to the bottom: back over the old foothold and
                              # down onto it (a hole too deep, a foot held up by a block's side)
     relift_m: 0.03           # that leg's next swing lifts 3 cm higher (over the block's side)
-    carry: 1.0               # the trunk carried half a stride over the stance legs while the
-                             # group swings forward: feet land nearer under their mounts
-    lift_s: 0.1              # the swing-forward starts once the femur is at the top (at most
-                             # 0.1 s after the swing-up): a rising foot clears a block's face
 
 plugins:
   contact_detector: predictive   # servo model + bus delay (hexa_plugins.detectors)

@@ -244,3 +244,52 @@ def test_a_walk_against_an_uncalibrated_threshold_says_so(
     # the shipped adaptive walk has every leg calibrated
     assert main(["run", str(ROUGH), "--duration", "0.5", "--json"]) == 0
     assert "contact_uncalibrated" not in capsys.readouterr().err
+
+
+def _swing_forward_starts(params: dict[str, Any]) -> list[tuple[float, str, float]]:
+    """Walk two cycles on flat ground; at each swing-forward's start: its time, its leg and
+    the twin's foot height above the ground [m]."""
+
+    async def main(robot: Robot) -> list[tuple[float, str, float]]:
+        await robot.stand_up()
+        world = robot.backend.twin.world  # type: ignore[union-attr]
+        phases = robot.events.subscribe(PhaseChange, maxsize=100_000)
+        feet = dict(zip(world.rm.legs, world.rm.foot_geoms, strict=True))
+        radius = robot.config.robot.links.foot_radius
+        starts: list[tuple[float, str, float]] = []
+
+        def sample(_: Any) -> None:  # after every tick: the phases published so far
+            for change in phases.drain():
+                if change.phase == "swing_forward":
+                    x, y, z = world.data.geom_xpos[feet[change.leg]]
+                    ground = world.terrain.height_at(float(x), float(y))
+                    starts.append((change.time, change.leg, float(z) - ground - radius))
+
+        robot.loop.add_listener(sample)
+        await robot.walk(gait_cycles=2)
+        return starts
+
+    overrides = {**FLAT, **{f"gait.params.{k}": v for k, v in params.items()}}
+    return run(main, ROUGH, overrides=overrides)
+
+
+def test_lift_s_starts_the_swing_forward_with_the_foot_at_the_top_of_its_lift() -> None:
+    # swing_height_m 0.05: the servos lag the swing-up, so without the wait a foot is about
+    # half-way up when it starts forward (towards a block's face, where there is one)
+    plain = _swing_forward_starts({"lift_s": 0.0, "carry": 0.0})
+    lifted = _swing_forward_starts({"lift_s": 0.1, "carry": 0.0})
+    assert len(plain) == len(lifted) == 12
+    assert max(h for _, _, h in plain) < 0.035
+    assert min(h for _, _, h in lifted) >= 0.035
+
+
+def test_a_carried_group_starts_its_swing_forward_together_once_every_leg_is_lifted() -> None:
+    starts = _swing_forward_starts({"lift_s": 0.1, "carry": 1.0})
+    assert len(starts) == 12
+    assert min(h for _, _, h in starts) >= 0.035
+    groups = [starts[i:i + 3] for i in range(0, 12, 3)]
+    for group in groups:  # a tripod each: one start time
+        assert len({leg for _, leg, _ in group}) == 3
+        assert len({t for t, _, _ in group}) == 1
+    plain = _swing_forward_starts({"lift_s": 0.1, "carry": 0.0})  # each leg on its own
+    assert any(len({t for t, _, _ in plain[i:i + 3]}) > 1 for i in range(0, 12, 3))
