@@ -18,11 +18,15 @@ stays within reach along it and every swinging foot's path does relative to the 
 (the gait checks the swing-forward against the carried trunk, so a front foot stretched ahead
 at lift-off may still lift its full height); else half of it; else none.
 
-Measured on ``config/sim-rough.yaml`` with ``carry: 1`` (terrain seeds 0–19): where it crosses,
-21 % faster than without (seeds 0–9) with a third of the false strikes (front tibiae 27° from
-the vertical at the strikes against 38°), but 4 of 20 traversals stall where a front foot
-meets the face of a block higher than its lift (the robot then steps in place), against 1 of
-20 without it; so no shipped config carries the trunk.
+The carry starts once every leg of the group is lifted (``lift_s``: a foot still rising
+when it moves on meets the face of a block it would clear), and the swinging legs wait for its
+first step, so each tick's swing set points are taken against that tick's trunk pose.
+
+Measured on ``config/sim-rough.yaml`` (terrain seeds 0–19, docs/adaptive.md *Carrying the
+trunk, lifting first*): with ``carry: 1`` and ``lift_s: 0.1`` 18 of 20 traversals cross, in a
+median 45.9 s against 53.7 s, with 14 false strikes against 37; seeds 10 and 13 stall in front
+of a first-row block face higher than the reach-limited lift of a trunk 12 cm up (at 0.125 m,
+19 of 20 cross with 9 false strikes). No shipped config carries the trunk.
 """
 
 from __future__ import annotations
