@@ -69,11 +69,39 @@ ids = st.integers(0, 0xFD)
 packets = st.builds(
     Packet, ids, st.integers(0, 0xFF), st.binary(max_size=MAX_PARAMS)
 )
-streams = st.lists(packets, min_size=1, max_size=6)
 
 
 def _wire(pkts: list[Packet]) -> bytes:
     return b"".join(encode_status(p.servo_id, p.code, p.params) for p in pkts)
+
+
+def _valid_at(wire: bytes, pos: int) -> bool:
+    """Whether a complete, checksum-valid packet starts at ``pos`` of ``wire``."""
+    if len(wire) < pos + 4 or wire[pos + 2] == 0xFF:
+        return False
+    length = wire[pos + 3]
+    total = length + 4
+    if length < 2 or length > MAX_PARAMS + 2 or len(wire) < pos + total:
+        return False
+    return checksum(wire[pos + 2 : pos + total - 1]) == wire[pos + total - 1]
+
+
+def _ambiguous(pkts: list[Packet]) -> bool:
+    """Whether a packet of the stream holds, from its third byte on, the start of another
+    complete, valid packet of the wire. Protocol 1.0 has no escaping: such a stream reads
+    as well as a truncated packet followed by that one, and the parser takes the inner packet
+    (its recovery from truncation, tested below), so no parser can return these as sent."""
+    wire, start = _wire(pkts), 0
+    for pkt in pkts:
+        end = start + packet_length(len(pkt.params))
+        if any(wire[pos : pos + 2] == HEADER and _valid_at(wire, pos)
+               for pos in range(start + 2, end)):
+            return True
+        start = end
+    return False
+
+
+streams = st.lists(packets, min_size=1, max_size=6).filter(lambda pkts: not _ambiguous(pkts))
 
 
 @given(packets)
