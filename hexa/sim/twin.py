@@ -83,10 +83,10 @@ class TwinShaft(BankSyncWrites):
         if world.steps != self._published:
             self.publish()
 
-    def refresh_servo(self, servo: EmulatedServo, now: float) -> None:
-        """:meth:`refresh` for a frame addressed to ``servo`` alone: step to ``now``, bring
-        the error state's inputs up to date, and only ``servo``'s present registers (Present
-        Position, Speed, Load, Moving) — the others wait until they are asked for."""
+    def _stale_index(self, servo: EmulatedServo, now: float) -> int | None:
+        """Step to ``now`` and bring the error state's inputs up to date; ``servo``'s index
+        when its present registers are older than this physics step, else ``None`` (not
+        the twin's, published with every servo, or refreshed already)."""
         world = self.world
         if world.steps < math.ceil(now / world.dt - 1e-9):  # advance_to's test: it would step
             world.advance_to(now)
@@ -94,13 +94,19 @@ class TwinShaft(BankSyncWrites):
         if steps != self._judged:
             self._judge(steps)
         i = self._index.get(id(servo))
-        if i is None or steps == self._published:
+        if i is None or steps == self._published or self._fresh_at[i] == steps:
+            return None
+        return i
+
+    def refresh_servo(self, servo: EmulatedServo, now: float) -> None:
+        """:meth:`refresh` for a frame addressed to ``servo`` alone: step to ``now``, bring
+        the error state's inputs up to date, and only ``servo``'s present registers (Present
+        Position, Speed, Load, Moving) — the others wait until they are asked for."""
+        i = self._stale_index(servo, now)
+        if i is None:
             return
-        fresh_at = self._fresh_at
-        if fresh_at[i] == steps:
-            return
-        fresh_at[i] = steps
-        position, speed = world.servo_state(i)
+        self._fresh_at[i] = self.world.steps
+        position, speed = self.world.servo_state(i)
         bank = self._bank
         memory = servo.memory
         _WORDS.pack_into(memory, STATUS_START, *bank.status_words(i, position, speed))
@@ -110,16 +116,10 @@ class TwinShaft(BankSyncWrites):
         """:meth:`refresh_servo` for a READ of Present Position alone: only that word is
         written (as :meth:`refresh_servo` writes it); Present Speed, Load and Moving wait,
         like every other register, until a frame asks for them."""
-        world = self.world
-        if world.steps < math.ceil(now / world.dt - 1e-9):  # advance_to's test: it would step
-            world.advance_to(now)
-        steps = world.steps
-        if steps != self._judged:
-            self._judge(steps)
-        i = self._index.get(id(servo))
-        if i is None or steps == self._published or self._fresh_at[i] == steps:
+        i = self._stale_index(servo, now)
+        if i is None:
             return
-        position = world.servo_state(i)[0]
+        position = self.world.servo_state(i)[0]
         position = 0.0 if position < 0.0 else position  # (AX12Bank.status_words' first word)
         word = round(position)
         _WORD.pack_into(servo.memory, STATUS_START, 1023 if word > 1023 else word)
