@@ -15,8 +15,11 @@ trunk's displacement across the start heading in each step is split exactly into
   orientation (the identity ``trunk = slide + legs``, per step).
 
 Both are summed over the walk and split by phase (``lift``: the swing-up; ``forward``;
-``down``: settle and swing-down; ``shift``: the body shift), and the lift's share by which
-group lifts (and, in ``--json``, each stance foot's mean slide in a lift). Beside them:
+``down``: settle and swing-down until all but one of the group have struck; ``wait``: the
+group's last leg still searching, the others struck and held pressed; ``shift``: the body
+shift), and the lift's share by which group lifts (and, in ``--json``, each stance foot's mean
+slide in a lift and ``step_slide_sd_mm``, the spread of the slide from step to step). Beside
+them:
 ``rise_left``, the mean slope of the ground under the stance feet across the track (∂h/∂y at
 each stance foot at each step's start, feet on a block's edge left out; positive: the block
 tops rise to the left, so a foot sliding down them slides right), and its correlation with
@@ -116,12 +119,14 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
     phases: dict[str, dict[str, float]] = {}
     lifts: dict[str, list[float]] = {}
     lift_feet: dict[str, list[float]] = {}
+    step_slides: list[float] = []
     for a_t, b_t in itertools.pairwise(leveled):
         group = sorted({m[2] for m in marks if m[1] == "swing_up" and a_t <= m[0] < b_t
                         and m[2] is not None})
         stance = [i for i, leg in enumerate(legs) if leg not in group]
         a, b = np.searchsorted(t, [a_t, b_t])
         _add(totals, trunk, feet, stance, a, b)
+        step_slides.append(float(np.mean(feet[b, stance] - feet[a, stance])))
         for i in stance:
             x, y = xy[a, i]
             dx, dy = across[0] * SLOPE_STEP_M, across[1] * SLOPE_STEP_M  # one step left
@@ -135,9 +140,11 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
                         default=None)
             if first is not None:
                 bounds.append((int(np.searchsorted(t, first)), PHASES[name]))
-        ends = [m[0] for m in marks if m[1] == "stance" and a_t <= m[0] < b_t]
+        ends = sorted(m[0] for m in marks if m[1] == "stance" and a_t <= m[0] < b_t)
+        if len(ends) > 1:  # the group's last leg still searching, the others struck and held
+            bounds.append((int(np.searchsorted(t, ends[-2])), "wait"))
         if ends:
-            bounds.append((int(np.searchsorted(t, max(ends))), "shift"))
+            bounds.append((int(np.searchsorted(t, ends[-1])), "shift"))
         bounds.append((b, "end"))
         for (i, name), (j, _) in itertools.pairwise(bounds):
             _add(phases.setdefault(name, {"trunk": 0.0, "slide": 0.0, "legs": 0.0}),
@@ -158,6 +165,7 @@ def decompose(rec: dict[str, Any]) -> dict[str, Any]:
         "lift_slide_by_leg_mm": {leg: round(1000 * float(np.mean(v)), 2)
                                  for leg, v in lift_feet.items()},
         "rise_left": round(float(np.mean(rises)), 5),
+        "step_slide_sd_mm": round(1000 * float(np.std(step_slides)), 2),
     }
 
 
@@ -182,7 +190,7 @@ def main() -> None:
     overrides = _overrides(args.set, parser)
     rows = []
     print("seed  reason  lateral_m  across = slide + legs [cm]  lift slide  down slide  "
-          "rise_left  lift by group [mm]  walk [s]  CPU [s]")
+          "wait slide  rise_left  lift by group [mm]  walk [s]  CPU [s]")
     for seed in seeds:
         try:
             rec = record(seed, mirror=args.mirror, overrides=overrides)
@@ -194,7 +202,8 @@ def main() -> None:
         groups = "  ".join(f"{g} {v:+.1f}" for g, v in sorted(d["lift_by_group_mm"].items()))
         print(f"{seed:4d}  {d['reason']:6s}  {d['lateral_m']:+.3f}     {100 * d['trunk']:+6.1f} = "
               f"{100 * d['slide']:+6.1f} + {100 * d['legs']:+5.1f}      "
-              f"{100 * ph['lift']['slide']:+6.1f}      {100 * ph['down']['slide']:+6.1f}    "
+              f"{100 * ph['lift']['slide']:+6.1f}      {100 * ph['down']['slide']:+6.1f}      "
+              f"{100 * ph.get('wait', {}).get('slide', 0.0):+6.1f}    "
               f"{100 * d['rise_left']:+5.2f} %  {groups}  {d['walk_time_s']:6.1f}  "
               f"{d['cpu_s']:5.1f}", flush=True)
     if len(rows) > 2:
