@@ -25,7 +25,9 @@ moving (they see the feet relative to each other, never the tripod moving as a w
 Each predictor gets an ordinary least-squares fit (with an intercept) to the steps of the
 ``--train`` seeds and is judged on the ``--test`` seeds: R² per step, and per seed the sum of
 the predicted slide against the true one (the part of the lateral offset a track estimate
-adding the prediction would recover). Runs one after the other (one CPU-heavy job).
+adding the prediction would recover). Beside them, on the ``--test`` seeds, the trunk's
+displacement across from the IMU's accelerometer integrated twice (:func:`accelerometer`)
+against the true one. Runs one after the other (one CPU-heavy job).
 
 Usage: ``.venv/bin/python benchmarks/slide_predictors.py [--train 10-19] [--test 0-9]
 [--json FILE]``.
@@ -48,6 +50,7 @@ from track_drift import CONFIG, _seeds
 
 ROBOT = ("cross_slope", "fwd_slope", "middle_rise", "roll", "pitch", "tripod")
 PREDICTORS = (*ROBOT, "robot", "feet_spread")
+GRAVITY = 9.81
 
 
 def record(seed: int) -> dict[str, Any]:
@@ -58,7 +61,9 @@ def record(seed: int) -> dict[str, Any]:
     from hexa.runtime.runner import run, session
 
     ticks: list[tuple[float, list[tuple[float, float]]]] = []
+    imu: list[tuple[float, float, tuple[float, float], Any, Any]] = []
     swings: list[tuple[float, str]] = []
+    downs: list[float] = []
     shifts: list[dict[str, Any]] = []
     start: dict[str, float] = {}
 
@@ -69,10 +74,16 @@ def record(seed: int) -> dict[str, Any]:
 
         def snap(tick: Any) -> None:
             ticks.append((tick.time, [tuple(world.data.geom_xpos[g][:2]) for g in feet]))
+            reading = ctx.imu.latest() if ctx.imu is not None else None
+            if reading is not None and reading.acc is not None:
+                imu.append((tick.time, float(world.data.time), world.trunk_xy(), reading.quat,
+                            reading.acc))
 
         def tap(event: Event) -> None:
             if isinstance(event, PhaseChange) and event.phase == "swing_up" and event.leg:
                 swings.append((event.time, event.leg))
+            elif isinstance(event, PhaseChange) and event.phase == "swing_down":
+                downs.append(event.time)
             elif isinstance(event, LevelingDone):
                 reading = ctx.imu.latest() if ctx.imu is not None else None
                 roll, pitch = reading.roll_pitch_yaw[:2] if reading is not None else (0.0, 0.0)
@@ -89,7 +100,8 @@ def record(seed: int) -> dict[str, Any]:
         return {"legs": list(world.rm.legs), "lateral_m": summary.lateral_m}
 
     out = run(main, CONFIG, overrides={"backend.sim.seed": seed})
-    out.update(seed=seed, heading=start["heading"], ticks=ticks, swings=swings, shifts=shifts)
+    out.update(seed=seed, heading=start["heading"], ticks=ticks, swings=swings, shifts=shifts,
+               imu=imu, downs=downs)
     return out
 
 
@@ -131,6 +143,46 @@ def samples(rec: dict[str, Any]) -> list[dict[str, float]]:
     return rows
 
 
+def accelerometer(rec: dict[str, Any]) -> list[tuple[float, float]]:
+    """Per step, the trunk's displacement across the start heading from the IMU as the gait
+    reads it (one sample a control tick): its specific force turned to the world by its
+    orientation, less gravity, integrated twice from one step's swing-down start to the next
+    (the trunk nearly still then), the velocity zero at both ends (a constant bias removed with
+    it); beside it the true displacement [m]."""
+    h = rec["heading"]
+    across = np.array([-math.sin(h), math.cos(h)])
+    rows = rec["imu"]
+    if len(rows) < 2:
+        return []
+    loop_t = np.array([row[0] for row in rows])
+    t = np.array([row[1] for row in rows])  # the twin's time of each sample
+    lateral = np.array([row[2] for row in rows]) @ across
+    acc = np.array([_rotate(row[3], row[4]) for row in rows])[:, :2] @ across
+    dt = np.diff(t, prepend=t[0])
+    starts = []
+    for a, b in itertools.pairwise([s["time"] for s in rec["shifts"]]):
+        first = min((time for time in rec["downs"] if a <= time < b), default=None)
+        if first is not None:
+            starts.append(first)
+    index = np.searchsorted(loop_t, starts)
+    out = []
+    for i, j in itertools.pairwise(index):
+        if j - i < 2:
+            continue
+        v = np.cumsum(acc[i + 1:j + 1] * dt[i + 1:j + 1])
+        v -= v[-1] * (t[i + 1:j + 1] - t[i]) / (t[j] - t[i])
+        out.append((float(np.sum(v * dt[i + 1:j + 1])), float(lateral[j] - lateral[i])))
+    return out
+
+
+def _rotate(q: tuple[float, float, float, float], v: tuple[float, float, float]) -> Any:
+    w, x, y, z = q
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                  [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                  [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return r @ np.asarray(v) - np.array([0.0, 0.0, GRAVITY])
+
+
 def _design(rows: list[dict[str, float]], name: str) -> Any:
     cols = ROBOT if name == "robot" else (name,)
     return np.array([[row[k] for k in cols] + [1.0] for row in rows])
@@ -167,18 +219,29 @@ def main() -> None:
     parser.add_argument("--json", type=Path, help="write the fits and per-seed sums here")
     args = parser.parse_args()
     rows: dict[str, list[dict[str, float]]] = {}
+    integrated: list[tuple[float, float]] = []
     for part in ("train", "test"):
         rows[part] = []
         for seed in _seeds(getattr(args, part)):
-            rows[part].extend(samples(record(seed)))
+            rec = record(seed)
+            rows[part].extend(samples(rec))
+            if part == "test":
+                integrated.extend(accelerometer(rec))
             print(f"{part} seed {seed}: {len(rows[part])} steps", flush=True)
     result = judge(rows["train"], rows["test"])
+    est, true = np.array(integrated).T if integrated else (np.zeros(1), np.zeros(1))
+    result["accelerometer"] = {
+        "steps": len(integrated), "rms_error_mm": round(1000 * float(np.sqrt(np.mean(
+            (est - true) ** 2))), 1), "true_sd_mm": round(1000 * float(np.std(true)), 1)}
     print(f"held-out steps: {len(rows['test'])}, slide sd {result['step_sd_mm']} mm a step; "
           f"per-seed slide rms {result['rms_true_cm']} cm")
     print("predictor      R² per step   per-seed slide rms left [cm]")
     for name in PREDICTORS:
         r = result[name]
         print(f"{name:13s}  {r['r2']:+.3f}        {r['rms_left_cm']:.1f}")
+    acc = result["accelerometer"]
+    print(f"accelerometer, integrated twice over {acc['steps']} held-out steps: "
+          f"{acc['rms_error_mm']} mm rms error across, the true step {acc['true_sd_mm']} mm sd")
     if args.json is not None:
         args.json.write_text(json.dumps(result, indent=1) + "\n")
 
