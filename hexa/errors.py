@@ -91,7 +91,16 @@ class ServoModelMismatch(HexaError):
 
 
 class KinematicsError(HexaError):
-    """A foot target is out of reach or outside the joint limits; names the leg and target."""
+    """A foot target is out of reach or outside the joint limits; names the leg and target.
+
+    ``leg`` and ``joint`` say which leg, and which joint's tick limit (``"reach"`` when the
+    target lies beyond the leg's links), where the raiser knows them."""
+
+    def __init__(self, message: str, *, leg: str | None = None, joint: str | None = None
+                 ) -> None:
+        self.leg = leg
+        self.joint = joint
+        super().__init__(message)
 
 
 class SafeStop(HexaError):

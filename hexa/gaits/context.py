@@ -45,6 +45,9 @@ class GaitProgress:
     """Complete gait cycles: every group of the leg order swung once."""
     foot_strikes: int = 0
     no_ground: int = 0
+    reach_limited: int = 0
+    """Swings planned shorter or lower than nominal to stay within the legs' reach (joint
+    tick ranges and link lengths)."""
 
 
 @dataclass(slots=True)

@@ -47,6 +47,16 @@ def motion_ticks(duration_s: float, t_con_s: float, profile: Profile = smooth) -
     return max(n, SMOOTH_MIN_TICKS) if profile is smooth else n
 
 
+def path_fractions(
+    duration_s: float, t_con_s: float, profile: Profile = smooth
+) -> tuple[float, ...]:
+    """The fractions of the way a motion of ``duration_s`` with ``profile`` commands at its
+    ticks, in order (what :func:`move_feet` and :func:`move_body` interpolate with): the
+    points to check when a whole path must stay within reach."""
+    n = motion_ticks(duration_s, t_con_s, profile)
+    return tuple(profile(k / n) for k in range(1, n + 1))
+
+
 def lerp(a: Vec3, b: Vec3, u: float) -> Vec3:
     return (a[0] + (b[0] - a[0]) * u, a[1] + (b[1] - a[1]) * u, a[2] + (b[2] - a[2]) * u)
 

@@ -81,5 +81,6 @@ class LegFrame:
                 value = servo.min_tick if bound == "min_tick" else servo.max_tick
                 raise KinematicsError(
                     f"leg {self.name}: target {format_point(target)} (trunk frame) needs "
-                    f"{joint} (servo {servo.id}) at tick {tick:.1f}, beyond its {bound} {value}"
+                    f"{joint} (servo {servo.id}) at tick {tick:.1f}, beyond its {bound} {value}",
+                    leg=self.name, joint=joint,
                 )

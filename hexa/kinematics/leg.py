@@ -62,7 +62,8 @@ def knee_down(
     if d > hi * (1 + 1e-12) or d < lo * (1 - 1e-12):
         raise KinematicsError(
             f"leg {leg}: target {format_point(shown)} ({frame} frame) out of reach: "
-            f"{d:.4f} m from the femur axis, reach is {lo:.4f}–{hi:.4f} m"
+            f"{d:.4f} m from the femur axis, reach is {lo:.4f}–{hi:.4f} m",
+            leg=leg, joint="reach",
         )
     cos_t = max(-1.0, min(1.0, (d2 - l2 * l2 - l3 * l3) / (2 * l2 * l3)))
     tibia = -math.acos(cos_t)

@@ -82,7 +82,7 @@ class PitchPitchLeg(TwoJointLeg):
             raise KinematicsError(
                 f"leg {self.name}: target {format_point(shown or q)} ({frame} frame) is "
                 f"{abs(y):.4f} m off the leg's plane: a pitch–pitch leg moves in its own "
-                "vertical plane only"
+                "vertical plane only", leg=self.name, joint="reach",
             )
         return knee_down(self.name, self.links, x - self.links.coxa_length, z, shown or q, frame)
 
@@ -110,7 +110,8 @@ class YawPitchLeg(TwoJointLeg):
         if abs(z) > l2 * (1 + 1e-12):
             raise KinematicsError(
                 f"leg {self.name}: target {format_point(shown or q)} ({frame} frame) out of reach: "
-                f"{abs(z):.4f} m above or below the femur axis, the femur is {l2:.4f} m"
+                f"{abs(z):.4f} m above or below the femur axis, the femur is {l2:.4f} m",
+                leg=self.name, joint="reach",
             )
         r = math.hypot(x, y)
         coxa = math.atan2(y, x) if r > _EPS else 0.0
@@ -120,6 +121,6 @@ class YawPitchLeg(TwoJointLeg):
             raise KinematicsError(
                 f"leg {self.name}: target {format_point(shown or q)} ({frame} frame) is "
                 f"{r:.4f} m out from the mount; at that height a yaw–pitch leg's foot is "
-                f"{circle:.4f} m out"
+                f"{circle:.4f} m out", leg=self.name, joint="reach",
             )
         return (coxa, femur)

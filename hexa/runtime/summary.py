@@ -34,6 +34,8 @@ class WalkMark:
     """The odometry's yaw, never wrapped: it unwraps the true yaw's change."""
     ticks: int = 0
     """Control ticks so far."""
+    reach_limited: int = 0
+    """Swings the gait kept within the legs' reach so far (``GaitProgress.reach_limited``)."""
 
 
 def mark(robot: Robot) -> WalkMark:
@@ -42,7 +44,7 @@ def mark(robot: Robot) -> WalkMark:
     p = robot.progress
     return WalkMark(clock.now(), pose.x, pose.y, pose.yaw, robot.heading(), p.cycles, p.steps,
                     p.foot_strikes, robot.loop.overruns, robot.odometry.body.yaw,
-                    robot.loop.ticks)
+                    robot.loop.ticks, p.reach_limited)
 
 
 @dataclass(frozen=True, slots=True)
@@ -83,6 +85,9 @@ class RunSummary:
     """On the twin: the strikes against the twin's truth (``strikes``, ``true``, ``false``,
     ``missed``, ``delay_ms_median``, ``delay_ms_p95``, ``swing_downs``;
     :class:`~hexa.runtime.contact_truth.ContactSummary`). Absent on hardware."""
+    reach_limited: int = 0
+    """Swings planned shorter or lower than nominal to stay within the legs' reach (the
+    adaptive gait; ``GaitProgress.reach_limited``)."""
 
     def as_dict(self) -> dict[str, Any]:
         out = asdict(self)
@@ -132,4 +137,5 @@ def summarize(
              "corrupt": stats.corrupt, "retries": stats.retries, "failures": stats.failures},
         message=message,
         contact=None if robot.contact_truth is None else robot.contact_truth.summary().as_dict(),
+        reach_limited=end.reach_limited - start.reach_limited,
     )

@@ -30,6 +30,7 @@ from hexa.config.robot import RobotDescription
 from hexa.errors import ConfigError, KinematicsError
 from hexa.events import LevelingDone
 from hexa.gaits import GaitContext, SwingOutcome, lerp_pose, move_body
+from hexa.gaits.motion import path_fractions
 from hexa.hookspecs import Factory, hookimpl
 from hexa.kinematics import BodyPose
 from hexa.runtime.odometry import centroid, fit_plane
@@ -74,13 +75,14 @@ class SupportPlaneLeveler:
             BodyPose(x, y, plane.z(x, y) + ctx.body_height, roll, pitch, yaw))
 
     def _reachable_part(
-        self, ctx: GaitContext, start: BodyPose, target: BodyPose
+        self, ctx: GaitContext, start: BodyPose, target: BodyPose, duration_s: float
     ) -> BodyPose | None:
         """``target``, or the pose half or a quarter of the way to it, whose whole path keeps
         every foot within reach; None when not even a quarter is (the trunk then stays)."""
+        ticks = path_fractions(duration_s, ctx.t_con)
         for u in (1.0, *FALLBACKS):
             pose = lerp_pose(start, target, u)
-            if _path_reachable(ctx, start, pose):
+            if _path_reachable(ctx, start, pose, ticks):
                 return pose
         return None
 
@@ -93,8 +95,8 @@ class SupportPlaneLeveler:
             relevel_odometry(ctx, self.max_tilt)
         start = ctx.odometry.body
         target = self.target_pose(ctx, yaw_step)
-        reached = self._reachable_part(ctx, start, target)
         duration = self.duration_s or ctx.config.gait.leveling_s
+        reached = self._reachable_part(ctx, start, target, duration)
         if reached is not None:
             target = reached
             with ctx.joints.owned(OWNER, ctx.joints.ids):
@@ -139,12 +141,18 @@ def relevel_odometry(ctx: GaitContext, max_tilt: float) -> None:
     )
 
 
-def _path_reachable(ctx: GaitContext, start: BodyPose, target: BodyPose) -> bool:
-    """Every foot stays within reach along the trunk's straight path (checked at 1/8 steps)."""
+def _path_reachable(
+    ctx: GaitContext, start: BodyPose, target: BodyPose, ticks: Sequence[float] = ()
+) -> bool:
+    """Every foot stays within reach along the trunk's straight path: checked at 1/8 steps,
+    then at each of ``ticks`` (the fractions of the way the body shift's ticks command,
+    :func:`~hexa.gaits.motion.path_fractions`)."""
     feet = dict(ctx.odometry.feet)
     try:
         for k in range(1, PATH_CHECKS + 1):
             ctx.kinematics.set_points(feet, lerp_pose(start, target, k / PATH_CHECKS))
+        for u in ticks:
+            ctx.kinematics.set_points(feet, lerp_pose(start, target, u))
     except KinematicsError:
         return False
     return True

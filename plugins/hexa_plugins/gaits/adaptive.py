@@ -72,9 +72,10 @@ from hexa.events import FootStrike, NoGround, PhaseChange
 from hexa.gaits import Gait, LegOrder, SwingDown, SwingDownStep, SwingOutcome
 from hexa.gaits.contracts import SwingEnd
 from hexa.gaits.feasibility import check_t_con
-from hexa.gaits.motion import lerp, lerp_pose, move_feet
+from hexa.gaits.motion import lerp, lerp_pose, move_feet, path_fractions
 from hexa.gaits.phases import tripods
 from hexa.kinematics import BodyPose, Vec3
+from hexa.log import get_logger
 from hexa.protocol.codec import BUILTIN, PROTOCOL1
 from hexa_plugins.gaits.adaptive_carry import carried_poses, carry, stance_reachable
 from hexa_plugins.gaits.adaptive_odometry import Transform, sag_correction
@@ -87,9 +88,13 @@ if TYPE_CHECKING:
 JOINTS = ("coxa", "femur", "tibia")
 DEPTH_STEP_M = 0.005
 SWING_PATH_CHECKS = (0.0, 1.0, 0.25, 0.5, 0.75)
-"""Points of the swing-forward (fractions of the way) checked to be within reach."""
+"""Points of the swing-forward (fractions of the way) checked first to be within reach (then
+every point its ticks command: :meth:`AdaptiveGait.swing_path`)."""
 LIMIT_MARGIN_M = 0.01
 """The lowest safe point keeps this much of the leg's reach (and joint range) below it."""
+
+
+log = get_logger(__name__)
 
 
 class AdaptiveGait(Gait):
@@ -137,7 +142,7 @@ class AdaptiveGait(Gait):
         """The carried group's swing-forward gate: the first event set once every leg in the
         set is lifted, the second once the carry has taken its first step."""
         self._carried: dict[str, Transform | None] = {}
-        self._carried_lift: dict[str, float] = {}
+        self._carried_lift: dict[str, tuple[float, KinematicsError | None]] = {}
         """The lift of each leg of the group being carried over, planned against the carried
         trunk (:meth:`carried_pose`)."""
         """Legs of the group being carried over: the stance sag measured before the carry."""
@@ -145,7 +150,14 @@ class AdaptiveGait(Gait):
         self._down: set[str] = set()
         self._relift: set[str] = set()
         """Legs whose last swing-down reached the bottom of its reach at its first search."""
+        self._path: tuple[tuple[float, float], tuple[float, ...]] | None = None
+        """:meth:`swing_path` for (swing_forward_s, t_con)."""
         self._sag: dict[str, Transform | None] = {}
+        self._lowered: dict[str, KinematicsError] = {}
+        """Legs whose last planned swing top was lowered, and the limit the nominal lift met."""
+        self._shortened: dict[str, tuple[float, KinematicsError]] = {}
+        """Legs whose last planned step was shortened: the share of the step kept, and the
+        limit the planned foothold met (:meth:`reach_limited`)."""
 
     # -- the order ----------------------------------------------------------------------------
 
@@ -265,14 +277,16 @@ class AdaptiveGait(Gait):
         frame = ctx.command.frame(body)
         ahead = self.advanced_pose(frame, self.carry / len(self.order), ctx.command.step_motion)
         for pose in carried_poses(body, (ahead.x - frame.x, ahead.y - frame.y)):
-            if not stance_reachable(ctx, stance, body, pose):
+            if not stance_reachable(ctx, stance, body, pose, path_fractions(
+                    self.gait.swing_forward_s, ctx.t_con)):
                 continue
             lifts = {}
             try:
                 for leg in group:
                     start = self.commanded_foot(ctx, leg)
                     foothold = self.reachable_foothold(ctx, leg, start, stance)
-                    lifts[leg] = self.swing_top(ctx, leg, start, foothold, pose)
+                    top = self.swing_top(ctx, leg, start, foothold, pose)
+                    lifts[leg] = (top, self._lowered.get(leg))
             except KinematicsError:
                 continue
             self._carried_lift = lifts
@@ -293,8 +307,14 @@ class AdaptiveGait(Gait):
         start = self.commanded_foot(ctx, leg)
         foothold = self.reachable_foothold(ctx, leg, start, stance_legs)
         carried = leg in self._carried_lift
-        lift = (self._carried_lift.pop(leg) if carried
-                else self.swing_top(ctx, leg, start, foothold))
+        if carried:
+            lift, lowered = self._carried_lift.pop(leg)
+            self._lowered.pop(leg, None)
+            if lowered is not None:
+                self._lowered[leg] = lowered
+        else:
+            lift = self.swing_top(ctx, leg, start, foothold)
+        self.reach_limited(ctx, leg, start, foothold, lift)
         gait = self.gait
         with ctx.joints.owned(owner, ctx.joints.leg_ids(leg)):
             ctx.publish(PhaseChange(time=ctx.now(), leg=leg, phase="swing_up"))
@@ -369,7 +389,7 @@ class AdaptiveGait(Gait):
             while z > ground[2] + DEPTH_STEP_M / 2:
                 back = (x, y, z)
                 try:
-                    for v in SWING_PATH_CHECKS:
+                    for v in self.swing_path(ctx):
                         self._ticks(ctx, leg, lerp(top, back, v))
                     self.lowest_reach(ctx, leg, ground)
                 except KinematicsError:
@@ -471,6 +491,8 @@ class AdaptiveGait(Gait):
         the support plane: a shorter step instead of a stop. KinematicsError if none is."""
         planned = self.foothold(ctx, leg, stance_legs)
         plane = ctx.odometry.support_plane(stance_legs)
+        self._shortened.pop(leg, None)
+        limit: KinematicsError | None = None
         for u in (1.0, 0.5, 0.25, 0.0):
             x = start[0] + (planned[0] - start[0]) * u
             y = start[1] + (planned[1] - start[1]) * u
@@ -478,10 +500,13 @@ class AdaptiveGait(Gait):
             try:
                 self._ticks(ctx, leg, p)
                 self.swing_top(ctx, leg, start, p)
-            except KinematicsError:
+            except KinematicsError as exc:
+                limit = limit or exc
                 if u == 0.0:
-                    raise
+                    raise _no_safe_swing(leg, exc) from None
                 continue
+            if limit is not None:
+                self._shortened[leg] = (u, limit)
             return p
         return planned
 
@@ -498,10 +523,13 @@ class AdaptiveGait(Gait):
         base = max(start[2], foothold[2])
         lift = self.gait.swing_height_m + (self.relift_m if leg in self._relift else 0.0)
         body = ctx.odometry.body
+        path = self.swing_path(ctx)
+        self._lowered.pop(leg, None)
+        limit: KinematicsError | None = None
         while True:
             z = base + lift
             try:
-                for u in SWING_PATH_CHECKS:
+                for u in path:
                     x = start[0] + (foothold[0] - start[0]) * u
                     y = start[1] + (foothold[1] - start[1]) * u
                     if carried is None:
@@ -509,12 +537,45 @@ class AdaptiveGait(Gait):
                     else:
                         ctx.kinematics.set_points({leg: (x, y, z)},
                                                   lerp_pose(body, carried, u))
-            except KinematicsError:
+            except KinematicsError as exc:
+                limit = limit or exc
                 if lift <= DEPTH_STEP_M:
                     raise
                 lift -= DEPTH_STEP_M
                 continue
+            if limit is not None:
+                self._lowered[leg] = limit
             return z
+
+    def swing_path(self, ctx: GaitContext) -> tuple[float, ...]:
+        """The fractions of the way along the swing-forward where :meth:`swing_top` checks
+        the lifted foot's reach: :data:`SWING_PATH_CHECKS`, then every point the motion's
+        ticks command (:func:`~hexa.gaits.motion.path_fractions`) — a foot passing close by
+        its mount folds the leg most between two of the first checks."""
+        key = (self.gait.swing_forward_s, ctx.t_con)
+        if self._path is None or self._path[0] != key:
+            self._path = (key, (*SWING_PATH_CHECKS,
+                                *path_fractions(self.gait.swing_forward_s, ctx.t_con)))
+        return self._path[1]
+
+    def reach_limited(
+        self, ctx: GaitContext, leg: str, start: Vec3, foothold: Vec3, top: float
+    ) -> None:
+        """Log (``swing_reach_limited``, once a swing) and count (``progress.reach_limited``)
+        a planned swing kept within the leg's reach: its step shortened, its top lowered; the
+        leg and the joint whose limit the nominal plan met."""
+        shortened = self._shortened.pop(leg, None)
+        lowered = self._lowered.pop(leg, None)
+        if shortened is None and lowered is None:
+            return
+        ctx.progress.reach_limited += 1
+        limit = shortened[1] if shortened is not None else lowered
+        assert limit is not None
+        log.debug(
+            "swing_reach_limited", leg=leg, joint=limit.joint or "reach",
+            step_share=shortened[0] if shortened is not None else 1.0,
+            lift_m=round(top - max(start[2], foothold[2]), 4), t=round(ctx.now(), 4),
+        )
 
     # -- the swing-down -----------------------------------------------------------------------
 
@@ -619,6 +680,16 @@ class AdaptiveGait(Gait):
             push = math.copysign(self.press_ticks, delta) if delta else 0.0
             out.append(round(read + push))
         return tuple(out)
+
+
+def _no_safe_swing(leg: str, limit: KinematicsError) -> KinematicsError:
+    """The one-line fault of a leg with no swing within its reach: not even lifting in place."""
+    joint = limit.joint or "reach"
+    detail = str(limit).removeprefix(f"leg {leg}: ")
+    return KinematicsError(
+        f"leg {leg}: no swing within reach ({joint}), not even a {DEPTH_STEP_M * 100:g} cm "
+        f"lift in place: {detail}", leg=leg, joint=joint,
+    )
 
 
 def _joints(raw: Any) -> tuple[str, ...]:

@@ -58,13 +58,15 @@ def carried_poses(body: BodyPose, travel: tuple[float, float]) -> list[BodyPose]
 
 
 def stance_reachable(
-    ctx: GaitContext, stance: Sequence[str], body: BodyPose, target: BodyPose
+    ctx: GaitContext, stance: Sequence[str], body: BodyPose, target: BodyPose,
+    ticks: Sequence[float] = (),
 ) -> bool:
     """The ``stance`` feet, held, stay within reach along the carry from ``body`` to
-    ``target`` (checked at :data:`PATH_CHECKS`)."""
+    ``target`` (checked at :data:`PATH_CHECKS`, then at each of ``ticks``: the fractions of
+    the way the carry's ticks command, :func:`~hexa.gaits.motion.path_fractions`)."""
     feet = {leg: ctx.odometry.foot(leg) for leg in stance}
     try:
-        for u in PATH_CHECKS:
+        for u in (*PATH_CHECKS, *ticks):
             ctx.kinematics.set_points(feet, lerp_pose(body, target, u))
     except KinematicsError:
         return False
