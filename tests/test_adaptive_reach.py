@@ -7,13 +7,16 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
+from hexa_plugins.gaits.adaptive import SWING_PATH_CHECKS, AdaptiveGait
 
+import hexa.log
 from hexa.config import load_config
 from hexa.errors import KinematicsError
 from hexa.gaits.context import GaitProgress
 from hexa.gaits.motion import path_fractions
 from hexa.kinematics import BodyKinematics, BodyPose
-from hexa_plugins.gaits.adaptive import SWING_PATH_CHECKS, AdaptiveGait
+from hexa.runtime.robot import Robot
+from hexa.runtime.runner import run, session
 
 ROUGH = Path(__file__).resolve().parent.parent / "config" / "sim-rough.yaml"
 T_CON = 0.004
@@ -49,7 +52,7 @@ def test_the_swing_top_is_lowered_until_every_tick_of_the_swing_forward_is_in_re
     ticks = path_fractions(gait.gait.swing_forward_s, T_CON)
     for p in _path(START, FOOTHOLD, nominal, SWING_PATH_CHECKS):  # the first checks pass
         kin.set_points(p)
-    with pytest.raises(KinematicsError, match="femur .* beyond its max_tick") as missed:
+    with pytest.raises(KinematicsError, match=r"femur .* beyond its max_tick") as missed:
         for p in _path(START, FOOTHOLD, nominal, ticks):
             kin.set_points(p)
     assert missed.value.leg == "lf" and missed.value.joint == "femur"
@@ -59,8 +62,6 @@ def test_the_swing_top_is_lowered_until_every_tick_of_the_swing_forward_is_in_re
     for p in _path(START, FOOTHOLD, top, ticks):  # every commanded point within the limits
         kin.set_points(p)
     # the plan is reported once, with the leg and the joint the nominal plan met
-    import hexa.log
-
     hexa.log.configure(level="debug", fmt="json")
     try:
         gait.reach_limited(ctx, "lf", START, FOOTHOLD, top)
@@ -80,3 +81,35 @@ def test_a_swing_within_reach_keeps_its_nominal_top_and_is_not_counted() -> None
     assert gait.swing_top(ctx, "lf", start, foothold) == pytest.approx(-0.07)
     gait.reach_limited(ctx, "lf", start, foothold, -0.07)
     assert ctx.progress.reach_limited == 0
+
+
+def test_a_low_trunk_crosses_the_mockup_with_every_servo_inside_its_tick_range() -> None:
+    # At a 11 cm body height, terrain seed 0, a front leg's swing-forward at 1.06 m passes
+    # close by its mount with the foot high: planned at five points of the way only, its
+    # femur went 1 tick beyond max_tick between them and the walk stopped there.
+    async def main(robot: Robot) -> tuple[dict[str, Any], dict[int, tuple[float, float]]]:
+        world = robot.backend.twin.world  # type: ignore[union-attr]
+        index = world.servo_index()
+        seen: dict[int, tuple[float, float]] = {}
+
+        def sample(_: Any) -> None:  # the twin's shafts after every tick
+            shafts = world.positions()
+            for sid, i in index.items():
+                tick = float(shafts[i])
+                lo, hi = seen.get(sid, (tick, tick))
+                seen[sid] = (min(lo, tick), max(hi, tick))
+
+        robot.loop.add_listener(sample)
+        summary = await session(robot)
+        return summary.as_dict(), seen
+
+    summary, seen = run(main, ROUGH, overrides={"gait.body_height_m": 0.11,
+                                                "backend.sim.seed": 0})
+    assert summary["reason"] == "done", summary["message"]
+    assert summary["distance_m"] >= 2.1 and not summary["fell"]
+    assert summary["reach_limited"] > 0
+    config = load_config(ROUGH)
+    servos = {s.id: s for leg in config.robot.legs for s in leg.servos}
+    assert set(seen) == set(servos)
+    for sid, (lo, hi) in seen.items():  # the shafts follow set points kept in range
+        assert servos[sid].min_tick - 2 <= lo and hi <= servos[sid].max_tick + 2, sid
