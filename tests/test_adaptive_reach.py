@@ -113,3 +113,16 @@ def test_a_low_trunk_crosses_the_mockup_with_every_servo_inside_its_tick_range()
     assert set(seen) == set(servos)
     for sid, (lo, hi) in seen.items():  # the shafts follow set points kept in range
         assert servos[sid].min_tick - 2 <= lo and hi <= servos[sid].max_tick + 2, sid
+
+
+def test_a_leg_with_no_swing_in_reach_faults_naming_the_leg_and_joint() -> None:
+    gait, ctx = _gait_and_ctx()
+    ctx.odometry.support_plane = lambda legs: SimpleNamespace(z=lambda x, y: -0.03)
+    folded = (0.1475, 0.1808, -0.0300)  # lf's femur at tick 924 already, on the ground
+    gait.foothold = lambda ctx, leg, stance: (0.2, 0.16, -0.03)  # type: ignore[method-assign]
+    with pytest.raises(KinematicsError) as fault:
+        gait.reachable_foothold(ctx, "lf", folded, ["lm", "rf", "rr"])
+    message = str(fault.value)
+    assert message.startswith("leg lf: no swing within reach (femur)") and "\n" not in message
+    assert "beyond its max_tick 923" in message
+    assert fault.value.leg == "lf" and fault.value.joint == "femur"
