@@ -1,12 +1,15 @@
 """Is t_con held over a serial port? ``hexa run CONFIG --port PTY --json`` against ``hexa emulate
---link PTY --ids 1-18`` (kinematic servos, wire-timed), as a user runs them, ``--rounds`` times.
+--link PTY --ids 1-18`` (its default AX-12A dynamics, wire-timed), as a user runs them,
+``--rounds`` times.
 
 Prints one JSON line a round: the run's median period (``t_con_ms``), ``ticks``, ``overruns`` and
 their share, ``t_con_held`` (median within 2 % of t_con, at most 1 % of the ticks overrun), the
-bus's timeouts, and the load average before and after. The emulator is normally scheduled, as
-``hexa emulate`` is; ``--fifo-emulator`` puts it under SCHED_FIFO where permitted (a servo
-answers on its own processor: its lateness on a loaded machine is then not counted against the
-master).
+bus's timeouts, the load average before and after, and ``steal_s``: the processor time the
+hypervisor took from this virtual machine during the run (``/proc/stat``; a stolen processor
+stalls whatever it was running, the servos' replies included). The emulator is normally
+scheduled, as ``hexa emulate`` is; ``--fifo-emulator`` puts it under SCHED_FIFO where
+permitted (a servo answers on its own processor: its lateness on a loaded machine is then not
+counted against the master).
 
 ``--return-delay-us N`` walks a copy of the config with ``bus.return_delay_us: N`` (what ``hexa
 run`` writes to the servos at start; ``hexa doctor --fix`` sets 0). ``--set KEY=VALUE`` (dotted,
@@ -32,7 +35,7 @@ from pathlib import Path
 
 import yaml
 
-from hexa.bench import machine, pty_emulator
+from hexa.bench import machine, pty_emulator, stolen_s
 
 HEXA = [sys.executable, "-m", "hexa.cli.main"]
 
@@ -40,11 +43,11 @@ HEXA = [sys.executable, "-m", "hexa.cli.main"]
 def one_round(config: str, duration: float, fifo: bool) -> dict[str, object]:
     """One ``hexa run`` against a fresh ``hexa emulate``; what its summary says of the period."""
     with pty_emulator("1-18", realtime=fifo) as link:
-        load0 = os.getloadavg()[0]
+        load0, steal0 = os.getloadavg()[0], stolen_s()
         run = subprocess.run([*HEXA, "run", config, "--port", link, "--duration",
                               str(duration), "--json"], capture_output=True, text=True,
                              timeout=duration * 4 + 120)
-        load1 = os.getloadavg()[0]
+        load1, steal1 = os.getloadavg()[0], stolen_s()
         scheduling = link.scheduling
     if not run.stdout.strip():  # no summary at all (a usage or config error)
         raise SystemExit(f"hexa run failed: {run.stderr.strip().splitlines()[-1:]}")
@@ -54,7 +57,8 @@ def one_round(config: str, duration: float, fifo: bool) -> dict[str, object]:
             "overrun_share": round(s["overruns"] / ticks, 4), "t_con_held": s["t_con_held"],
             "timeouts": s["bus"]["timeouts"], "reason": s["reason"], "message": s["message"],
             "emulator": scheduling,
-            "loadavg_1m_before": round(load0, 2), "loadavg_1m_after": round(load1, 2)}
+            "loadavg_1m_before": round(load0, 2), "loadavg_1m_after": round(load1, 2),
+            "steal_s": round(steal1 - steal0, 2)}
 
 
 def with_fields(config: str, fields: dict[str, object], directory: str, name: str) -> str:

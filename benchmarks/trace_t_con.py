@@ -7,10 +7,12 @@ garbage collection, each tick's start and end. Each overrun is then put down to 
 it and to what in that tick went over its usual length: a late wake-up (the tick started after
 its deadline), a reply timeout, a collection, the SYNC WRITE or a READ (which one: first, second
 … in the tick), or the host's work after the tick. Prints one JSON object: the counts per
-cause, the median of each part of a tick, and the worst overruns with their parts.
+cause, the median of each part of a tick, the worst overruns with their parts, and ``steal_s``
+(processor time the hypervisor took meanwhile, as in ``bench_t_con.py``).
 
 Usage: ``.venv/bin/python benchmarks/trace_t_con.py [--config config/sim-rough.yaml]
-[--duration 15] [--set bus.realtime.gc=freeze ...] [--fifo-emulator] [--worst 10]``.
+[--duration 15] [--set realtime.gc=slack ...] [--fifo-emulator] [--worst 10] [--dump FILE]``
+(``--dump``: every tick's parts, one JSON line each, its ``start`` on the monotonic clock).
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from typing import Any
 import yaml
 
 from hexa import clock
-from hexa.bench import machine, pty_emulator
+from hexa.bench import machine, pty_emulator, stolen_s
 from hexa.runtime.robot import Robot
 from hexa.runtime.runner import run, session
 from hexa.transports.serial import SerialTransport
@@ -108,7 +110,7 @@ def _instrument_deadlines() -> None:
 
 
 def analyse(period: float, ticks: list[tuple[float, float, int, int]],
-            worst: int) -> dict[str, Any]:
+            worst: int, dump: str | None = None) -> dict[str, Any]:
     """Each overrun put down to the parts of the tick before it (see the module)."""
     events = sorted(EVENTS)
     deadlines = [(t, ok) for t, kind, ok in events if kind == "d"]
@@ -220,6 +222,10 @@ def analyse(period: float, ticks: list[tuple[float, float, int, int]],
                           for k, v in p.items() if k not in ("start", "overran")},
                        "txn_ms": [round(x, 3) for x in p["txn_ms"]]})
     detail.sort(key=lambda d: -d["over_ms"])
+    if dump is not None:  # every tick's parts, its start on the monotonic clock
+        with open(dump, "w") as out:
+            for p in parts:
+                out.write(json.dumps(p) + "\n")
     return {
         "ticks": len(ticks), "overruns": sum(1 for p in parts if p["overran"]),
         "causes": dict(causes.most_common()),
@@ -247,6 +253,8 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--fifo-emulator", action="store_true")
     parser.add_argument("--worst", type=int, default=10)
+    parser.add_argument("--dump", metavar="FILE",
+                        help="write every tick's parts to FILE (JSON lines, monotonic start)")
     parser.add_argument("--link", help="a running `hexa emulate --link` (else one is started)")
     args = parser.parse_args()
     _instrument_transport()
@@ -267,16 +275,17 @@ def main() -> None:
 
     with (contextlib.nullcontext(args.link) if args.link
           else pty_emulator("1-18", realtime=args.fifo_emulator)) as link:
-        load0 = os.getloadavg()[0]
+        load0, stolen0 = os.getloadavg()[0], stolen_s()
         summary = run(walk, args.config, port=link,
                       overrides=_overrides(args.set, args.duration))
-        load1 = os.getloadavg()[0]
-    result = analyse(PERIOD[0], ticks, args.worst)
+        load1, stolen1 = os.getloadavg()[0], stolen_s()
+    result = analyse(PERIOD[0], ticks, args.worst, args.dump)
     print(json.dumps({"t_con_ms": summary["t_con_ms"], "summary_ticks": summary["ticks"],
                       "summary_overruns": summary["overruns"],
                       "timeouts": summary["bus"]["timeouts"], "set": args.set,
                       **result, "loadavg_1m_before": round(load0, 2),
-                      "loadavg_1m_after": round(load1, 2), "machine": machine()}))
+                      "loadavg_1m_after": round(load1, 2), "steal_s": round(stolen1 - stolen0, 2),
+                      "machine": machine()}))
 
 
 if __name__ == "__main__":

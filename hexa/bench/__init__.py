@@ -12,10 +12,11 @@ from __future__ import annotations
 from hexa.bench.bus import bench_bus, bus_cpu, hexa_reads, sdk_reads
 from hexa.bench.cycle import bench_cycle, control_steps, step_floor_us, swing_servos
 from hexa.bench.emulator import pty_emulator
-from hexa.bench.measure import Latencies, machine
+from hexa.bench.measure import Latencies, machine, stolen_s
 from hexa.bench.sim import bench_sim
 
 __all__ = [
     "Latencies", "bench_bus", "bench_cycle", "bench_sim", "bus_cpu", "control_steps",
-    "hexa_reads", "machine", "pty_emulator", "sdk_reads", "step_floor_us", "swing_servos",
+    "hexa_reads", "machine", "pty_emulator", "sdk_reads", "step_floor_us", "stolen_s",
+    "swing_servos",
 ]

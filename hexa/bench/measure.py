@@ -52,3 +52,15 @@ def machine() -> dict[str, Any]:
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     return {"cpu": model, "cores": os.cpu_count(), "python": sys.version.split()[0],
             "loadavg_1m": round(load[0], 2)}
+
+
+def stolen_s() -> float:
+    """Processor time the hypervisor has taken from this machine since boot, all processors
+    together (``steal`` in ``/proc/stat``) [s]: while stolen, a virtual processor runs nothing,
+    a servo emulator's reply or the pty's hand-over of it included. 0 where there is no count
+    (bare metal, not Linux)."""
+    with contextlib.suppress(OSError, IndexError, ValueError):
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+        if fields[0] == "cpu":
+            return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    return 0.0
