@@ -1,13 +1,15 @@
 """The real-time setup of a run on a serial port (the ``realtime`` config section,
 ``hexa run --rt-priority``): bad values are one-line errors, each part is asked of the kernel and
-a refusal only logged, the tick's slack (collections out of the tick, a spun tail of the wait)
-over a real pty, and the twin untouched by it."""
+a refusal only logged, the latency request held for the run and given up after, the tick's slack
+(collections out of the tick, a spun tail of the wait) over a real pty, and the twin untouched
+by it."""
 
 from __future__ import annotations
 
 import asyncio
 import gc
 import os
+import struct
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -48,7 +50,8 @@ def test_a_bad_priority_is_one_line_exit_2(
 @pytest.mark.parametrize(
     ("section", "field"),
     [("{priority: 100}", "realtime.priority"), ("{cpus: [-1]}", "realtime.cpus"),
-     ("{gc: never}", "realtime.gc"), ("{tick_spin_us: 5000}", "realtime.tick_spin_us")],
+     ("{gc: never}", "realtime.gc"), ("{tick_spin_us: 5000}", "realtime.tick_spin_us"),
+     ("{cpu_latency_us: -1}", "realtime.cpu_latency_us")],
 )
 def test_a_bad_realtime_field_is_named(section: str, field: str, tmp_path: Path,
                                        capsys: pytest.CaptureFixture[str]) -> None:
@@ -83,6 +86,34 @@ def test_a_refused_part_is_logged_and_the_run_goes_on(monkeypatch: pytest.Monkey
     monkeypatch.setattr(os, "sched_setscheduler", refuse)
     monkeypatch.setattr(os, "sched_setaffinity", refuse)
     assert host_setup.apply(RealtimeConfig(priority=50, cpus=[0])) == []
+
+
+def test_the_latency_request_is_held_for_the_run_and_given_up_after(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the PM QoS device stood in for by a file: the request is the value as a native int,
+    # written once and held open until release (closing it is what ends the request)
+    device = tmp_path / "cpu_dma_latency"
+    device.write_bytes(b"")
+    monkeypatch.setattr(host_setup, "CPU_LATENCY_DEVICE", str(device))
+    opened: list[int] = []
+    real_open = os.open
+    monkeypatch.setattr(os, "open", lambda *a: opened.append(real_open(*a)) or opened[-1])
+    took = host_setup.apply(RealtimeConfig(cpu_latency_us=0))
+    assert took == ["cpu latency 0 us"]
+    assert device.read_bytes() == struct.pack("i", 0)
+    os.fstat(opened[0])  # still open: the request holds
+    host_setup.release()
+    with pytest.raises(OSError):
+        os.fstat(opened[0])
+    host_setup.release()  # idempotent
+
+
+def test_a_latency_request_without_the_device_is_logged_and_the_run_goes_on(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(host_setup, "CPU_LATENCY_DEVICE", str(tmp_path / "absent"))
+    assert host_setup.apply(RealtimeConfig(cpu_latency_us=0)) == []
 
 
 @pytest.fixture

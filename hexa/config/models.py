@@ -111,6 +111,13 @@ class RealtimeConfig(_Section):
         "late wake-up; that much of a core busy each tick: on a two-core machine under "
         "SCHED_FIFO it measured worse, docs/performance.md) [µs]",
     )
+    cpu_latency_us: int | None = Field(
+        None, ge=0, le=1_000_000,
+        description="hold the processors' wake-up latency to this for the run (the kernel's "
+        "PM QoS, /dev/cpu_dma_latency; 0: idle processors poll instead of halting, which on a "
+        "virtual machine spares the hypervisor's wake-ups, docs/performance.md); default: no "
+        "request [µs]",
+    )
 
 
 class HeadingHoldConfig(_Section):

@@ -1,10 +1,18 @@
 """The host process of a run on a serial port, set up for real time (the ``realtime`` config
-section): SCHED_FIFO at a priority, a set of processors, locked memory.
+section): SCHED_FIFO at a priority, a set of processors, locked memory, the processors' wake-up
+latency held short.
 
 Each part is asked of the kernel and, where it is refused (no CAP_SYS_NICE or rtprio limit, a
 processor that is not there, no CAP_IPC_LOCK), logged as ``realtime_refused`` with the reason;
-the run goes on as it is. :func:`apply` says what took. Threads started later (the telemetry
-writer) inherit the scheduling of the thread that starts them.
+the run goes on as it is. :func:`apply` says what took; :func:`release` gives up what is held
+for the run's length (the latency request). Threads started later (the telemetry writer)
+inherit the scheduling of the thread that starts them.
+
+The wake-up latency is the kernel's PM QoS request (``/dev/cpu_dma_latency``, what cyclictest
+asks for): while the file is held open with a value, an idle processor stays in an idle state
+it leaves within that many µs; at 0 it polls instead of halting. On a virtual machine a halted
+processor is woken by the hypervisor, which on a small shared host took 0.5–5 ms in about 2 % of
+a pty's hand-overs (docs/performance.md); the cost is idle processors kept busy for the run.
 """
 
 from __future__ import annotations
@@ -12,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import struct
 import sys
 
 from hexa import log
@@ -21,6 +30,11 @@ _log = log.get_logger(__name__)
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
 """mlockall(2) flags (Linux)."""
+CPU_LATENCY_DEVICE = "/dev/cpu_dma_latency"
+"""The PM QoS device a processor wake-up latency is asked of (Linux)."""
+
+_held: list[int] = []
+"""File descriptors held open for the run (the latency request)."""
 
 
 def apply(setup: RealtimeConfig) -> list[str]:
@@ -46,9 +60,40 @@ def apply(setup: RealtimeConfig) -> list[str]:
             took.append("memory locked")
         else:
             _log.warning("realtime_refused", part="lock_memory", reason=reason)
+    if setup.cpu_latency_us is not None:
+        reason = _hold_cpu_latency(setup.cpu_latency_us)
+        if reason is None:
+            took.append(f"cpu latency {setup.cpu_latency_us} us")
+        else:
+            _log.warning("realtime_refused", part="cpu_latency_us",
+                         cpu_latency_us=setup.cpu_latency_us, reason=reason)
     if took:
         _log.info("realtime_setup", took=took)
     return took
+
+
+def release() -> None:
+    """Give up what :func:`apply` holds for the run (the latency request); idempotent."""
+    while _held:
+        with contextlib.suppress(OSError):
+            os.close(_held.pop())
+
+
+def _hold_cpu_latency(microseconds: int) -> str | None:
+    """Hold a PM QoS request for at most ``microseconds`` of processor wake-up latency until
+    :func:`release`; why not, or ``None``."""
+    try:
+        fd = os.open(CPU_LATENCY_DEVICE, os.O_WRONLY)
+    except OSError as exc:
+        return f"{CPU_LATENCY_DEVICE}: {exc.strerror or exc}"
+    try:
+        os.write(fd, struct.pack("i", microseconds))
+    except OSError as exc:
+        os.close(fd)
+        return f"{CPU_LATENCY_DEVICE}: {exc.strerror or exc}"
+    release()  # one request at a time: the newest
+    _held.append(fd)
+    return None
 
 
 def _fifo(priority: int) -> str | None:

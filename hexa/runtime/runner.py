@@ -60,7 +60,10 @@ def run(
     if robot.virtual:
         return run_virtual(enter())
     host_setup.apply(robot.config.realtime)
-    return run_realtime(enter())
+    try:
+        return run_realtime(enter())
+    finally:
+        host_setup.release()
 
 
 run_on_twin = run
