@@ -51,7 +51,8 @@ def test_a_bad_priority_is_one_line_exit_2(
     ("section", "field"),
     [("{priority: 100}", "realtime.priority"), ("{cpus: [-1]}", "realtime.cpus"),
      ("{gc: never}", "realtime.gc"), ("{tick_spin_us: 5000}", "realtime.tick_spin_us"),
-     ("{cpu_latency_us: -1}", "realtime.cpu_latency_us")],
+     ("{cpu_latency_us: -1}", "realtime.cpu_latency_us"),
+     ("{spare_reserve_us: -5}", "realtime.spare_reserve_us")],
 )
 def test_a_bad_realtime_field_is_named(section: str, field: str, tmp_path: Path,
                                        capsys: pytest.CaptureFixture[str]) -> None:

@@ -16,6 +16,8 @@ from hexa.errors import SafeStop
 from hexa.events import EventBus, Fault
 from hexa.runtime.control_loop import ControlLoop, Tick
 from hexa.runtime.joints import JointOwnershipError, JointTable
+from hexa.runtime.realtime import run_realtime
+from hexa.runtime.tick_slack import TickSlack
 from hexa.sim.virtual_time import VirtualTimeLoop, run_virtual
 from hexa.transports.loopback import LoopbackTransport
 
@@ -362,6 +364,22 @@ def test_spare_reads_fill_the_room_a_tick_has_and_never_overrun_it() -> None:
     for tick in ticks:
         assert list(tick.positions) == [1, 2, 3]
     assert skipped == 3 * 20
+
+
+def test_spare_reads_leave_the_slack_s_reserve_free() -> None:
+    # on a wall clock (the twin has no slack), a reserve of the whole period
+    # (realtime.spare_reserve_us) leaves no room for any spare READ once READs are timed, and
+    # never drops a READ the tick asked for (nothing here is timed)
+    async def main() -> list[Tick]:
+        joints = JointTable(ROBOT)
+        async with (Bus(LoopbackTransport(_chain())) as bus,
+                    ControlLoop(bus, joints, 0.004, slack=TickSlack(reserve_s=0.004)) as loop):
+            return [await loop.next_tick(read=[1, 2], spare=[3, 4]) for _ in range(5)]
+
+    ticks = run_realtime(main())
+    assert all(list(tick.positions) == [1, 2] for tick in ticks[1:])  # the first: untimed
+    with pytest.raises(ValueError, match="spare reserve"):
+        TickSlack(reserve_s=-1e-6)
 
 
 def test_spare_reads_are_all_made_where_the_tick_has_room() -> None:

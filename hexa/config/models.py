@@ -111,6 +111,12 @@ class RealtimeConfig(_Section):
         "late wake-up; that much of a core busy each tick: on a two-core machine under "
         "SCHED_FIFO it measured worse, docs/performance.md) [µs]",
     )
+    spare_reserve_us: int = Field(
+        0, ge=0, le=100_000,
+        description="the watchdog's spare liveness READs leave this much of each tick free, "
+        "room for a reply held up (0: they fill a tick to its predicted end; each servo is "
+        "still read at least once a second) [µs]",
+    )
     cpu_latency_us: int | None = Field(
         None, ge=0, le=1_000_000,
         description="hold the processors' wake-up latency to this for the run (the kernel's "

@@ -581,12 +581,15 @@ class ControlLoop:
     def _room_for(self, must_left: int, first: bool, now: float, end_by: float) -> bool:
         """Whether a spare READ now and the ``must_left`` reads after it end, with the host's
         work between ticks, before ``end_by``; ``first``: it follows the tick's SYNC WRITE.
-        Each duration counts at its :attr:`~hexa.clock.DurationEstimate.bound`.
-        Before any READ was timed there is room."""
+        Each duration counts at its :attr:`~hexa.clock.DurationEstimate.bound`, and the tick
+        keeps the slack's reserve free (:attr:`TickSlack.reserve_s`). Before any READ was timed
+        there is room."""
         read_s = self._read_s.bound
         first_s = self._first_read_s.bound if first else read_s
         if read_s is None or first_s is None:
             return True
+        if self.slack is not None:  # room kept for a reply held up (TickSlack.reserve_s)
+            end_by -= self.slack.reserve_s
         return now + first_s + must_left * read_s + (self._host_s.bound or 0.0) <= end_by
 
     async def _read_group(

@@ -231,9 +231,11 @@ class Robot:
         """The control tick's use of its spare time on a wall clock (``realtime`` section),
         ``None`` on the twin or where the section asks for nothing."""
         rt = self.config.realtime
-        if self.backend.virtual or (not rt.tick_spin_us and rt.gc == "auto"):
+        if self.backend.virtual or (not rt.tick_spin_us and rt.gc == "auto"
+                                    and not rt.spare_reserve_us):
             return None
-        return TickSlack(rt.tick_spin_us * 1e-6, collect=rt.gc == "slack")
+        return TickSlack(rt.tick_spin_us * 1e-6, collect=rt.gc == "slack",
+                         reserve_s=rt.spare_reserve_us * 1e-6)
 
     async def start(self) -> None:
         """Open the backend and bus, configure the servos, start the control loop."""

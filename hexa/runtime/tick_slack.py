@@ -1,10 +1,15 @@
 """What the control loop does with a tick's spare time on a wall clock: the wait for the next
-deadline without a late wake-up, and the garbage collector's work where it costs no tick.
+deadline without a late wake-up, a reserve kept free of spare READs, and the garbage
+collector's work where it costs no tick.
 
 ``spin_s``: the loop sleeps until ``spin_s`` before the deadline and spins the rest on the
 loop's clock (a timed wake-up comes late by the timer slack, the scheduler and — on a virtual
 machine — an idle processor's wake-up; the spin absorbs that). The event loop stays the only
 thread; nothing else runs during the spin, which never outlasts ``spin_s``.
+
+``reserve_s``: the control loop makes a spare READ (the watchdog's liveness READs) only where
+the tick still ends that long before the next deadline, so the room a held-up reply needs is
+not filled with READs nobody waits for.
 
 ``collect``: at :meth:`TickSlack.start` everything alive (the robot, its plugins, the modules)
 is collected once and frozen (``gc.freeze``: later collections never scan it) and automatic
@@ -37,12 +42,18 @@ UNMEASURED_S = (0.5e-3, 1e-3, 5e-3)
 class TickSlack:
     """A tick's spare time, used as the module says."""
 
-    __slots__ = ("_cost", "_disabled", "_thresholds", "collect", "collections", "spin_s")
+    __slots__ = ("_cost", "_disabled", "_thresholds", "collect", "collections", "reserve_s",
+                 "spin_s")
 
-    def __init__(self, spin_s: float = 0.0, collect: bool = False) -> None:
+    def __init__(self, spin_s: float = 0.0, collect: bool = False,
+                 reserve_s: float = 0.0) -> None:
         if spin_s < 0:
             raise ValueError(f"tick spin must be >= 0 s, got {spin_s}")
+        if reserve_s < 0:
+            raise ValueError(f"spare reserve must be >= 0 s, got {reserve_s}")
         self.spin_s = spin_s
+        self.reserve_s = reserve_s
+        """What a tick keeps free of spare READs: room for a reply held up [s]."""
         self.collect = collect
         self.collections = [0, 0, 0]
         """Collections run in the slack (or forced), by generation."""
