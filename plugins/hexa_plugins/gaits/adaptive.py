@@ -284,7 +284,7 @@ class AdaptiveGait(Gait):
             try:
                 for leg in group:
                     start = self.commanded_foot(ctx, leg)
-                    foothold = self.reachable_foothold(ctx, leg, start, stance)
+                    foothold, _ = self.reachable_foothold(ctx, leg, start, stance)
                     top = self.swing_top(ctx, leg, start, foothold, pose)
                     lifts[leg] = (top, self._lowered.get(leg))
             except KinematicsError:
@@ -305,15 +305,13 @@ class AdaptiveGait(Gait):
         if stance_legs is None:
             stance_legs = [name for name in ctx.odometry.legs if name != leg]
         start = self.commanded_foot(ctx, leg)
-        foothold = self.reachable_foothold(ctx, leg, start, stance_legs)
+        foothold, lift = self.reachable_foothold(ctx, leg, start, stance_legs)
         carried = leg in self._carried_lift
-        if carried:
+        if carried:  # the lift planned against the carried trunk instead
             lift, lowered = self._carried_lift.pop(leg)
             self._lowered.pop(leg, None)
             if lowered is not None:
                 self._lowered[leg] = lowered
-        else:
-            lift = self.swing_top(ctx, leg, start, foothold)
         self.reach_limited(ctx, leg, start, foothold, lift)
         gait = self.gait
         with ctx.joints.owned(owner, ctx.joints.leg_ids(leg)):
@@ -485,10 +483,11 @@ class AdaptiveGait(Gait):
 
     def reachable_foothold(
         self, ctx: GaitContext, leg: str, start: Vec3, stance_legs: Sequence[str]
-    ) -> Vec3:
+    ) -> tuple[Vec3, float]:
         """The planned foothold, or — when it is out of reach (rough ground, a trunk pose the
         terrain forced) — the point half, a quarter of the way, or at the leg's own start, on
-        the support plane: a shorter step instead of a stop. KinematicsError if none is."""
+        the support plane: a shorter step instead of a stop; with the top of the swing to it
+        (:meth:`swing_top`). KinematicsError if none is."""
         planned = self.foothold(ctx, leg, stance_legs)
         plane = ctx.odometry.support_plane(stance_legs)
         self._shortened.pop(leg, None)
@@ -499,7 +498,7 @@ class AdaptiveGait(Gait):
             p = (x, y, plane.z(x, y)) if u else start
             try:
                 self._ticks(ctx, leg, p)
-                self.swing_top(ctx, leg, start, p)
+                top = self.swing_top(ctx, leg, start, p)
             except KinematicsError as exc:
                 limit = limit or exc
                 if u == 0.0:
@@ -507,8 +506,8 @@ class AdaptiveGait(Gait):
                 continue
             if limit is not None:
                 self._shortened[leg] = (u, limit)
-            return p
-        return planned
+            return p, top
+        raise AssertionError("unreachable: the last fallback returns or raises")
 
     def swing_top(
         self, ctx: GaitContext, leg: str, start: Vec3, foothold: Vec3,
